@@ -1,0 +1,104 @@
+cmake_minimum_required(VERSION 3.16)
+project(trinocular_nbv)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+add_compile_options(-Wall -Wextra)
+option(TRINOCULAR_WERROR "Treat warnings as errors" OFF)
+if(TRINOCULAR_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# One list for find_package and catkin_package.
+set(CATKIN_DEPS
+  roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs nav_msgs rosgraph_msgs
+  message_filters cv_bridge tf2 tf2_ros tf2_eigen diagnostic_updater pcl_conversions urdf)
+
+find_package(catkin REQUIRED COMPONENTS ${CATKIN_DEPS} message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+find_package(PCL REQUIRED COMPONENTS common filters)
+find_package(yaml-cpp REQUIRED)
+
+add_message_files(FILES ProjectorInfo.msg)
+generate_messages(DEPENDENCIES std_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES trinocular_nbv_core trinocular_nbv_ros
+  CATKIN_DEPENDS ${CATKIN_DEPS} message_runtime
+  DEPENDS EIGEN3 OpenCV PCL)
+
+include_directories(include ${catkin_INCLUDE_DIRS})
+include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+
+# Core: the algorithms, no ROS.
+add_library(trinocular_nbv_core
+  src/core/sensor_model.cpp
+  src/core/world.cpp
+  src/core/world_raycaster.cpp
+  src/core/pan_tilt_head.cpp
+  src/core/trinocular_simulator.cpp
+  src/core/stripe_detector.cpp
+  src/core/stripe_triangulator.cpp
+  src/core/cloud_filter.cpp)
+target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp)
+
+# ROS adapters: message conversions and parameter loaders.
+add_library(trinocular_nbv_ros
+  src/ros/conversions.cpp
+  src/ros/config_loaders.cpp
+  src/ros/input_health.cpp)
+target_link_libraries(trinocular_nbv_ros trinocular_nbv_core ${catkin_LIBRARIES})
+add_dependencies(trinocular_nbv_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+
+# Nodelet plugins (the only library named in nodelet_plugins.xml).
+add_library(trinocular_nbv_nodelets
+  src/nodelets/simulator_nodelet.cpp
+  src/nodelets/stripe_triangulation_nodelet.cpp
+  src/nodelets/cloud_filter_nodelet.cpp)
+target_link_libraries(trinocular_nbv_nodelets trinocular_nbv_ros ${catkin_LIBRARIES})
+
+install(TARGETS trinocular_nbv_core trinocular_nbv_ros trinocular_nbv_nodelets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config rviz urdf worlds DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(PROGRAMS scripts/sensing_demo.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# Benchmarks: built by default, run by hand (bench/README in the top README).
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(sensing_bench bench/sensing_bench.cpp)
+  target_link_libraries(sensing_bench trinocular_nbv_core benchmark::benchmark)
+endif()
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  find_package(roslaunch REQUIRED)
+  # Every launch file parses; the per-nodelet files need the manager they load into.
+  roslaunch_add_file_check(launch manager:=trinocular_manager)
+  roslaunch_add_file_check(test/ros USE_TEST_DEPENDENCIES)
+
+  foreach(name world world_raycaster pan_tilt_head trinocular_simulator stripe_detector
+               stripe_triangulator cloud_filter)
+    catkin_add_gtest(test_${name} test/core/test_${name}.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    target_link_libraries(test_${name} trinocular_nbv_core GTest::gtest_main)
+  endforeach()
+  catkin_add_gtest(test_conversions test/ros/test_conversions.cpp)
+  target_link_libraries(test_conversions trinocular_nbv_ros GTest::gtest_main)
+
+  # A test-only nodelet that reports the address of every message it receives (zero-copy check).
+  add_library(trinocular_nbv_test_nodelets test/ros/zero_copy_probe.cpp)
+  target_link_libraries(trinocular_nbv_test_nodelets ${catkin_LIBRARIES})
+  add_dependencies(trinocular_nbv_test_nodelets ${catkin_EXPORTED_TARGETS})
+
+  foreach(t plugins accuracy zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz)
+    add_rostest(test/ros/${t}.test)
+  endforeach()
+endif()

@@ -1,0 +1,43 @@
+# Stripe triangulation defaults (trinocular_nbv/stripe_triangulation).
+
+# Synchronize left/right images and camera_info by approximate instead of exact stamps. Default false.
+approximate_sync: false
+# Synchronizer queue per input [messages]. Default 5.
+queue_size: 5
+# Largest left/right stamp difference accepted (with approximate_sync) [s]. Default 0.005.
+max_pair_offset_s: 0.005
+# A pair whose image has more saturated pixels than this fraction is dropped. Default 0.5.
+max_saturated_fraction: 0.5
+# Subscribe to the images only while trinocular/points has subscribers. Default true.
+lazy: true
+
+# Detection. Smallest stripe peak height above the local background [grey levels]. Default 8.
+min_amplitude_grey: 8.0
+# The sub-pixel fit uses 2 * half_window_px + 1 samples around each peak [px]. Default 4.
+half_window_px: 4
+# Accepted range of the fitted Gaussian sigma [px]. Defaults 0.4 and 3.5.
+min_width_px: 0.4
+max_width_px: 3.5
+# Noise model weighting the fit: read noise sigma [grey levels] and speckle fraction. Defaults 2 and 0.1.
+read_noise_grey: 2.0
+speckle_fraction: 0.10
+# Samples at or above this grey level are left out of the fit (8-bit scale). Default 255.
+saturation_grey: 255
+
+# Matching. Largest distance of p3 (the point where the epipolar lines of p1 and p2 meet in the
+# projector image) from its stripe [projector px]. Default 0.3: at least 3.6 sigma of the p3 noise out to
+# 3 m, and tight enough that few wrong pairs pass, so fewer left peaks are dropped as ambiguous.
+stripe_tolerance_px: 0.3
+# Largest row difference of the undistorted peaks of a pair (raw distorted input) [px]. Default 0.5.
+row_tolerance_px: 0.5
+# Working range: depths outside are dropped [m]. Defaults 0.4 and 3.0.
+min_range_m: 0.4
+max_range_m: 3.0
+# Stripe continuity: a passing pair is kept only when a passing pair of another left peak, at most this
+# many rectified rows above or below, has the same stripe at a similar column and depth; coincidental
+# wrong matches are isolated, true ones continue the stripe curve [rows]. 0 turns the check off. Default 2.
+continuity_rows: 2
+# Largest left image column difference of a supporting pair [px]. Default 2.0.
+continuity_column_px: 2.0
+# Largest depth difference of a supporting pair, as a fraction of the pair's depth. Default 0.03.
+continuity_depth_fraction: 0.03

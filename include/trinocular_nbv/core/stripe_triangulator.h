@@ -1,0 +1,97 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "trinocular_nbv/core/sensor_model.h"
+#include "trinocular_nbv/core/stripe_detector.h"
+
+namespace trinocular_nbv
+{
+
+/// @brief One triangulated point of the sensing chain, in the left rectified optical frame.
+struct TriangulatedPoint
+{
+  Eigen::Vector3f point_m;   ///< position [m]
+  std::uint16_t stripe = 0;  ///< index of the projector stripe that lit it
+  float intensity = 0.0f;    ///< mean peak amplitude of the two images [grey levels]
+};
+
+/// @brief Counts of one triangulation, for diagnostics.
+struct TriangulationStats
+{
+  int left_peaks = 0;        ///< peaks detected in the left image
+  int right_peaks = 0;       ///< peaks detected in the right image
+  int candidate_pairs = 0;   ///< pairs on the same epipolar line within the disparity range
+  int rejected_pairs = 0;    ///< candidate pairs refused by the trinocular test
+  int ambiguous_peaks = 0;   ///< left peaks with more than one match left, or sharing a right peak, all dropped
+  int isolated_peaks = 0;    ///< left peaks whose passing pairs all lack stripe continuity, dropped
+  int points = 0;            ///< points produced
+  int stripes_found = 0;     ///< distinct stripe indices among the points
+};
+
+/// @brief Matching tolerances; see config/stripe_triangulation.yaml for each key.
+struct StripeTriangulatorConfig
+{
+  double stripe_tolerance_px = 0.3;  ///< largest distance of p3 from its stripe, projector pixels [px]
+  double row_tolerance_px = 0.5;     ///< largest row difference of undistorted peaks of a pair [px]
+  double min_range_m = 0.4;          ///< nearest depth kept [m]
+  double max_range_m = 3.0;          ///< farthest depth kept [m]
+  /// Stripe continuity looks for support this many rectified rows above and below [rows]; 0 turns the
+  /// check off.
+  int continuity_rows = 2;
+  double continuity_column_px = 2.0;        ///< largest left column difference of a supporting match [px]
+  double continuity_depth_fraction = 0.03;  ///< largest depth difference of a supporting match, of the depth
+};
+
+/**
+ * @brief The trinocular test and triangulation of ALGORITHM.md section 1.
+ *
+ * For each left peak p1, every right peak p2 on its epipolar line (the same rectified row) within the
+ * disparity range is a candidate. The projector is the third camera: the epipolar lines l3 of p1 and
+ * m3 of p2 meet at p3, the projection of the point triangulated from (p1, p2), and the pair passes when
+ * p3 lies on a stripe of the pattern. Computing p3 by reprojection stays exact when the three centres
+ * are collinear, where l3 and m3 coincide.
+ *
+ * A pair can pass by coincidence (its true partner undetected, or a spurious peak), and one such point
+ * far off the surface ruins the range statistics. A stripe, though, is a continuous curve in the image:
+ * a true match has matches of the same stripe in the adjacent rows at a similar column and depth, a
+ * coincidental one almost never. So a passing pair counts only when it is supported by a passing pair
+ * of another left peak within continuity_rows rows (same stripe, left column within
+ * continuity_column_px, depth within continuity_depth_fraction). A left peak keeps its single supported
+ * pair; with several it is ambiguous, with none (but some passing) isolated, and dropped either way;
+ * the continuity also settles ambiguities, the true chain being supported and the wrong pair rarely. A
+ * right peak claimed by two left peaks drops both. Raw peaks are rectified with cv::undistortPoints (the
+ * peaks, never the images) when a camera's raw pixels differ from its rectified ones (distortion, a
+ * rectifying rotation, or K other than P); otherwise they are used as they are.
+ * Immutable after construction: triangulate() is thread-safe.
+ */
+class StripeTriangulator
+{
+public:
+  /// @throws std::invalid_argument when a calibration is invalid or the config impossible
+  StripeTriangulator(const StereoCalibration& stereo, const ProjectorCalibration& projector,
+                     const StripeTriangulatorConfig& config = StripeTriangulatorConfig());
+
+  /**
+   * @brief Matches and triangulates peaks found in raw left and right images.
+   * @param[in] left_peaks, right_peaks peaks in raw pixel coordinates, sorted by row
+   * @param[out] points valid points only
+   * @param[out] stats counts (may be null)
+   */
+  void triangulate(const std::vector<StripePeak>& left_peaks, const std::vector<StripePeak>& right_peaks,
+                   std::vector<TriangulatedPoint>* points, TriangulationStats* stats) const;
+
+  const StereoCalibration& stereo() const { return stereo_; }
+  const ProjectorCalibration& projector() const { return projector_; }
+  const StripeTriangulatorConfig& config() const { return config_; }
+
+private:
+  StereoCalibration stereo_;
+  ProjectorCalibration projector_;
+  StripeTriangulatorConfig config_;
+};
+
+}  // namespace trinocular_nbv

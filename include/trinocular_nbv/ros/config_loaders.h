@@ -1,0 +1,38 @@
+#pragma once
+
+#include <ros/node_handle.h>
+
+#include "trinocular_nbv/core/cloud_filter.h"
+#include "trinocular_nbv/core/pan_tilt_head.h"
+#include "trinocular_nbv/core/stripe_detector.h"
+#include "trinocular_nbv/core/stripe_triangulator.h"
+#include "trinocular_nbv/core/trinocular_simulator.h"
+
+namespace trinocular_nbv
+{
+
+// Each loader reads the struct's fields from private parameters of the same names, taking the
+// defaults from the struct, and throws std::invalid_argument naming the parameter when a value is
+// impossible.
+
+/// @brief Simulated sensor (config/simulator.yaml); TrinocularSimulator validates the values.
+TrinocularSensorConfig loadTrinocularSensorConfig(const ros::NodeHandle& pnh);
+/// @brief Stripe detection (config/stripe_triangulation.yaml).
+StripeDetectorConfig loadStripeDetectorConfig(const ros::NodeHandle& pnh);
+/// @brief Trinocular matching (config/stripe_triangulation.yaml).
+StripeTriangulatorConfig loadStripeTriangulatorConfig(const ros::NodeHandle& pnh);
+/// @brief Cloud filter steps (config/cloud_filter.yaml).
+CloudFilterConfig loadCloudFilterConfig(const ros::NodeHandle& pnh);
+
+/**
+ * @brief The head's kinematic chain from a URDF (robot_description): pan_joint, tilt_joint and the fixed
+ * chain from tilt_link to left_camera_optical_frame, right_camera_optical_frame, projector_optical_frame.
+ * @throws std::invalid_argument when the URDF does not parse or lacks a joint or frame
+ */
+HeadKinematics headKinematicsFromUrdf(const std::string& urdf_xml);
+
+/// @brief Position and velocity limits of pan_joint and tilt_joint from a URDF.
+/// @throws std::invalid_argument when the URDF does not parse, lacks a joint or has an empty range
+void headLimitsFromUrdf(const std::string& urdf_xml, JointLimits* pan, JointLimits* tilt);
+
+}  // namespace trinocular_nbv

@@ -1,0 +1,62 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <pcl/point_cloud.h>
+
+#include "trinocular_nbv/ProjectorInfo.h"
+#include "trinocular_nbv/core/sensor_model.h"
+#include "trinocular_nbv/core/stripe_point.h"
+#include "trinocular_nbv/core/stripe_triangulator.h"
+
+namespace trinocular_nbv
+{
+
+/// @brief camera_info of one camera (plumb_bob when distorted) from intrinsics, rectification R and projection P.
+void toMsg(const CameraIntrinsics& intrinsics, const Eigen::Matrix3d& R, const Eigen::Matrix<double, 3, 4>& P,
+           sensor_msgs::CameraInfo* msg);
+
+/**
+ * @brief Stereo calibration from the two camera_info messages.
+ * @return false with a reason when a message is unusable (zero sizes or focal lengths, non-finite
+ *         values, a distortion model other than plumb_bob or rational_polynomial's first five, a
+ *         non-positive baseline, rectified focal lengths that disagree)
+ */
+bool fromMsg(const sensor_msgs::CameraInfo& left, const sensor_msgs::CameraInfo& right, StereoCalibration* stereo,
+             std::string* error);
+
+/// @brief ProjectorInfo message from a projector calibration.
+void toMsg(const ProjectorCalibration& projector, ProjectorInfo* msg);
+/// @brief Projector calibration from its message; false with a reason when it is unusable.
+bool fromMsg(const ProjectorInfo& msg, ProjectorCalibration* projector, std::string* error);
+
+/// @brief A dense PointCloud2 with fields x, y, z, intensity (float32) and stripe (uint16).
+void toMsg(const std::vector<TriangulatedPoint>& points, sensor_msgs::PointCloud2* msg);
+/// @brief The same layout from a PCL cloud of StripePointXYZ.
+void toMsg(const pcl::PointCloud<StripePointXYZ>& cloud, sensor_msgs::PointCloud2* msg);
+
+/**
+ * @brief Checks that a PointCloud2 is self-consistent (sizes computed in 64 bits) and carries float32
+ * x, y, z within its point step; at most max_points points.
+ * @return empty when usable, else the reason
+ */
+std::string validateCloud(const sensor_msgs::PointCloud2& msg, std::size_t max_points);
+
+/**
+ * @brief Points of a validated PointCloud2 (x, y, z; intensity and stripe when present, else 0).
+ * The message must have passed validateCloud().
+ */
+void fromMsg(const sensor_msgs::PointCloud2& msg, pcl::PointCloud<StripePointXYZ>* cloud);
+
+/**
+ * @brief Checks an image's size, step and data length (64-bit arithmetic) and that its encoding is one
+ * the triangulation reads: mono8, mono16, bgr8, rgb8.
+ * @return empty when usable, else the reason
+ */
+std::string validateImage(const sensor_msgs::Image& msg);
+
+}  // namespace trinocular_nbv

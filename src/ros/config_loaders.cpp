@@ -1,0 +1,218 @@
+#include "trinocular_nbv/ros/config_loaders.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <urdf/model.h>
+
+namespace trinocular_nbv
+{
+namespace
+{
+template <typename T>
+void load(const ros::NodeHandle& pnh, const std::string& name, T* value)
+{
+  pnh.param(name, *value, *value);
+}
+
+void load(const ros::NodeHandle& pnh, const std::string& name, std::array<double, 5>* value)
+{
+  std::vector<double> list(value->begin(), value->end());
+  pnh.param(name, list, list);
+  if (list.size() != value->size())
+    throw std::invalid_argument("~" + name + " needs 5 values (plumb_bob k1 k2 p1 p2 k3), got " +
+                                std::to_string(list.size()));
+  std::copy(list.begin(), list.end(), value->begin());
+}
+
+void require(bool ok, const std::string& name, const std::string& reason)
+{
+  if (!ok)
+    throw std::invalid_argument("~" + name + " " + reason);
+}
+
+void requirePositive(double value, const std::string& name)
+{
+  require(std::isfinite(value) && value > 0.0, name, "must be positive, got " + std::to_string(value));
+}
+
+void requireNonNegative(double value, const std::string& name)
+{
+  require(std::isfinite(value) && value >= 0.0, name, "must be zero or positive, got " + std::to_string(value));
+}
+}  // namespace
+
+TrinocularSensorConfig loadTrinocularSensorConfig(const ros::NodeHandle& pnh)
+{
+  TrinocularSensorConfig c;
+  load(pnh, "width_px", &c.width_px);
+  load(pnh, "height_px", &c.height_px);
+  load(pnh, "hfov_rad", &c.hfov_rad);
+  load(pnh, "distortion", &c.distortion);
+  load(pnh, "stripe_count", &c.stripe_count);
+  load(pnh, "projector_hfov_rad", &c.projector_hfov_rad);
+  load(pnh, "max_render_distance_m", &c.max_render_distance_m);
+  load(pnh, "read_noise_grey", &c.read_noise_grey);
+  load(pnh, "stripe_peak_grey_at_1m", &c.stripe_peak_grey_at_1m);
+  load(pnh, "stripe_sigma_px", &c.stripe_sigma_px);
+  load(pnh, "focus_distance_m", &c.focus_distance_m);
+  load(pnh, "defocus_px_per_diopter", &c.defocus_px_per_diopter);
+  load(pnh, "ambient_min_grey", &c.ambient_min_grey);
+  load(pnh, "ambient_max_grey", &c.ambient_max_grey);
+  load(pnh, "texture_cell_m", &c.texture_cell_m);
+  load(pnh, "speckle_fraction", &c.speckle_fraction);
+  // The simulator validates the values itself.
+  return c;
+}
+
+StripeDetectorConfig loadStripeDetectorConfig(const ros::NodeHandle& pnh)
+{
+  StripeDetectorConfig c;
+  load(pnh, "min_amplitude_grey", &c.min_amplitude_grey);
+  load(pnh, "half_window_px", &c.half_window_px);
+  load(pnh, "min_width_px", &c.min_width_px);
+  load(pnh, "max_width_px", &c.max_width_px);
+  load(pnh, "read_noise_grey", &c.read_noise_grey);
+  load(pnh, "speckle_fraction", &c.speckle_fraction);
+  load(pnh, "saturation_grey", &c.saturation_grey);
+  requirePositive(c.min_amplitude_grey, "min_amplitude_grey");
+  require(c.half_window_px >= 2 && c.half_window_px <= 15, "half_window_px", "must be within 2..15");
+  requirePositive(c.min_width_px, "min_width_px");
+  require(std::isfinite(c.max_width_px) && c.max_width_px > c.min_width_px, "max_width_px",
+          "must exceed min_width_px");
+  requirePositive(c.read_noise_grey, "read_noise_grey");
+  requireNonNegative(c.speckle_fraction, "speckle_fraction");
+  require(c.saturation_grey >= 1 && c.saturation_grey <= 255, "saturation_grey", "must be within 1..255");
+  return c;
+}
+
+StripeTriangulatorConfig loadStripeTriangulatorConfig(const ros::NodeHandle& pnh)
+{
+  StripeTriangulatorConfig c;
+  load(pnh, "stripe_tolerance_px", &c.stripe_tolerance_px);
+  load(pnh, "row_tolerance_px", &c.row_tolerance_px);
+  load(pnh, "min_range_m", &c.min_range_m);
+  load(pnh, "max_range_m", &c.max_range_m);
+  load(pnh, "continuity_rows", &c.continuity_rows);
+  load(pnh, "continuity_column_px", &c.continuity_column_px);
+  load(pnh, "continuity_depth_fraction", &c.continuity_depth_fraction);
+  requirePositive(c.stripe_tolerance_px, "stripe_tolerance_px");
+  requirePositive(c.row_tolerance_px, "row_tolerance_px");
+  requirePositive(c.min_range_m, "min_range_m");
+  require(std::isfinite(c.max_range_m) && c.max_range_m > c.min_range_m, "max_range_m", "must exceed min_range_m");
+  require(c.continuity_rows >= 0, "continuity_rows", "must be zero (check off) or positive");
+  requirePositive(c.continuity_column_px, "continuity_column_px");
+  requirePositive(c.continuity_depth_fraction, "continuity_depth_fraction");
+  return c;
+}
+
+CloudFilterConfig loadCloudFilterConfig(const ros::NodeHandle& pnh)
+{
+  CloudFilterConfig c;
+  load(pnh, "height_band_enabled", &c.height_band_enabled);
+  load(pnh, "min_height_m", &c.min_height_m);
+  load(pnh, "max_height_m", &c.max_height_m);
+  load(pnh, "voxel_enabled", &c.voxel_enabled);
+  load(pnh, "voxel_leaf_m", &c.voxel_leaf_m);
+  load(pnh, "outlier_enabled", &c.outlier_enabled);
+  load(pnh, "outlier_radius_m", &c.outlier_radius_m);
+  load(pnh, "outlier_min_neighbours", &c.outlier_min_neighbours);
+  const std::string error = c.validate();
+  if (!error.empty())
+    throw std::invalid_argument(error);
+  return c;
+}
+
+namespace
+{
+Eigen::Isometry3d toEigen(const urdf::Pose& pose)
+{
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() << pose.position.x, pose.position.y, pose.position.z;
+  T.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+                   .normalized()
+                   .toRotationMatrix();
+  return T;
+}
+
+// Pose of `link` in `ancestor` through fixed joints only.
+Eigen::Isometry3d fixedChain(const urdf::Model& model, const std::string& ancestor, const std::string& link)
+{
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  std::string current = link;
+  while (current != ancestor)
+  {
+    const urdf::LinkConstSharedPtr l = model.getLink(current);
+    if (!l)
+      throw std::invalid_argument("robot_description has no link '" + current + "'");
+    const urdf::JointConstSharedPtr joint = l->parent_joint;
+    if (!joint)
+      throw std::invalid_argument("robot_description: '" + link + "' is not below '" + ancestor + "'");
+    if (joint->type != urdf::Joint::FIXED)
+      throw std::invalid_argument("robot_description: joint '" + joint->name + "' between '" + ancestor +
+                                  "' and '" + link + "' must be fixed");
+    T = toEigen(joint->parent_to_joint_origin_transform) * T;
+    current = joint->parent_link_name;
+  }
+  return T;
+}
+
+const urdf::JointConstSharedPtr revolute(const urdf::Model& model, const std::string& name, const urdf::Vector3& axis)
+{
+  const urdf::JointConstSharedPtr joint = model.getJoint(name);
+  if (!joint)
+    throw std::invalid_argument("robot_description has no joint '" + name + "'");
+  if (joint->type != urdf::Joint::REVOLUTE)
+    throw std::invalid_argument("robot_description: '" + name + "' must be revolute");
+  if (std::abs(joint->axis.x - axis.x) > 1e-9 || std::abs(joint->axis.y - axis.y) > 1e-9 ||
+      std::abs(joint->axis.z - axis.z) > 1e-9)
+    throw std::invalid_argument("robot_description: '" + name + "' must turn about " +
+                                (axis.z != 0 ? std::string("z") : std::string("y")));
+  return joint;
+}
+}  // namespace
+
+namespace
+{
+urdf::Model parseUrdf(const std::string& urdf_xml)
+{
+  urdf::Model model;
+  if (urdf_xml.empty() || !model.initString(urdf_xml))
+    throw std::invalid_argument("robot_description is missing or does not parse as URDF");
+  return model;
+}
+
+JointLimits limitsOf(const urdf::Joint& joint)
+{
+  if (!joint.limits || !(joint.limits->lower < joint.limits->upper) || !(joint.limits->velocity > 0.0))
+    throw std::invalid_argument("robot_description: '" + joint.name + "' needs limits lower < upper, velocity > 0");
+  return JointLimits{joint.limits->lower, joint.limits->upper, joint.limits->velocity};
+}
+}  // namespace
+
+void headLimitsFromUrdf(const std::string& urdf_xml, JointLimits* pan, JointLimits* tilt)
+{
+  const urdf::Model model = parseUrdf(urdf_xml);
+  *pan = limitsOf(*revolute(model, "pan_joint", urdf::Vector3(0, 0, 1)));
+  *tilt = limitsOf(*revolute(model, "tilt_joint", urdf::Vector3(0, 1, 0)));
+}
+
+HeadKinematics headKinematicsFromUrdf(const std::string& urdf_xml)
+{
+  const urdf::Model model = parseUrdf(urdf_xml);
+  const auto pan = revolute(model, "pan_joint", urdf::Vector3(0, 0, 1));
+  const auto tilt = revolute(model, "tilt_joint", urdf::Vector3(0, 1, 0));
+  if (tilt->parent_link_name != pan->child_link_name)
+    throw std::invalid_argument("robot_description: tilt_joint must follow pan_joint");
+  HeadKinematics head;
+  head.T_base_pan = fixedChain(model, "base_link", pan->parent_link_name) * toEigen(pan->parent_to_joint_origin_transform);
+  head.T_pan_tilt = toEigen(tilt->parent_to_joint_origin_transform);
+  head.T_tilt_left = fixedChain(model, tilt->child_link_name, "left_camera_optical_frame");
+  head.T_tilt_right = fixedChain(model, tilt->child_link_name, "right_camera_optical_frame");
+  head.T_tilt_projector = fixedChain(model, tilt->child_link_name, "projector_optical_frame");
+  return head;
+}
+
+}  // namespace trinocular_nbv

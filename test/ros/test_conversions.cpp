@@ -1,0 +1,194 @@
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "trinocular_nbv/ros/conversions.h"
+
+namespace trinocular_nbv
+{
+namespace
+{
+StereoCalibration makeStereo(double baseline_m)
+{
+  StereoCalibration s;
+  CameraIntrinsics k;
+  k.width_px = 640;
+  k.height_px = 480;
+  k.fx_px = k.fy_px = 686.2;
+  k.cx_px = 319.5;
+  k.cy_px = 239.5;
+  s.left = s.right = k;
+  s.P_left << 686.2, 0, 319.5, 0, 0, 686.2, 239.5, 0, 0, 0, 1, 0;
+  s.P_right = s.P_left;
+  s.P_right(0, 3) = -686.2 * baseline_m;
+  return s;
+}
+
+void toInfos(const StereoCalibration& s, sensor_msgs::CameraInfo* left, sensor_msgs::CameraInfo* right)
+{
+  toMsg(s.left, s.R_left, s.P_left, left);
+  toMsg(s.right, s.R_right, s.P_right, right);
+}
+}  // namespace
+
+TEST(Conversions, StereoCalibrationRoundTrip)
+{
+  StereoCalibration s = makeStereo(0.12);
+  s.left.distortion = {-0.1, 0.01, 0.001, -0.002, 0.0};
+  sensor_msgs::CameraInfo left, right;
+  toInfos(s, &left, &right);
+  StereoCalibration back;
+  std::string error;
+  ASSERT_TRUE(fromMsg(left, right, &back, &error)) << error;
+  EXPECT_NEAR(back.baselineM(), 0.12, 1e-12);
+  EXPECT_EQ(back.left.distortion, s.left.distortion);
+  EXPECT_TRUE(back.left.isDistorted());
+  EXPECT_FALSE(back.right.isDistorted());
+  EXPECT_TRUE(back.P_right.isApprox(s.P_right));
+  EXPECT_EQ(back.left.width_px, 640);
+}
+
+TEST(Conversions, UnusableCameraInfoIsRefusedWithAReason)
+{
+  sensor_msgs::CameraInfo left, right;
+  toInfos(makeStereo(0.12), &left, &right);
+  std::string error;
+  StereoCalibration out;
+
+  auto zero_k = left;
+  zero_k.K.fill(0.0);
+  EXPECT_FALSE(fromMsg(zero_k, right, &out, &error));
+  EXPECT_NE(error.find("K"), std::string::npos) << error;
+
+  EXPECT_FALSE(fromMsg(sensor_msgs::CameraInfo(), sensor_msgs::CameraInfo(), &out, &error));
+
+  sensor_msgs::CameraInfo zero_baseline_left, zero_baseline_right;
+  toInfos(makeStereo(0.0), &zero_baseline_left, &zero_baseline_right);
+  EXPECT_FALSE(fromMsg(zero_baseline_left, zero_baseline_right, &out, &error));
+  EXPECT_NE(error.find("baseline"), std::string::npos) << error;
+
+  auto nan = left;
+  nan.P[2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(fromMsg(nan, right, &out, &error));
+
+  auto fisheye = left;
+  fisheye.distortion_model = "equidistant";
+  EXPECT_FALSE(fromMsg(fisheye, right, &out, &error));
+}
+
+TEST(Conversions, ProjectorRoundTripAndValidation)
+{
+  ProjectorCalibration p;
+  p.width_px = 640;
+  p.height_px = 480;
+  p.P << 686.2, 0, 319.5, -686.2 * 0.036, 0, 686.2, 239.5, 0, 0, 0, 1, 0;
+  p.stripe_columns_px = {10.0, 30.5, 51.0};
+  ProjectorInfo msg;
+  toMsg(p, &msg);
+  ProjectorCalibration back;
+  std::string error;
+  ASSERT_TRUE(fromMsg(msg, &back, &error)) << error;
+  EXPECT_TRUE(back.P.isApprox(p.P));
+  EXPECT_EQ(back.stripe_columns_px, p.stripe_columns_px);
+
+  auto unsorted = msg;
+  unsorted.stripe_columns = {30.0, 10.0};
+  EXPECT_FALSE(fromMsg(unsorted, &back, &error));
+  auto no_stripes = msg;
+  no_stripes.stripe_columns.clear();
+  EXPECT_FALSE(fromMsg(no_stripes, &back, &error));
+  EXPECT_FALSE(fromMsg(ProjectorInfo(), &back, &error));
+}
+
+TEST(Conversions, CloudRoundTrip)
+{
+  std::vector<TriangulatedPoint> points(3);
+  for (int i = 0; i < 3; ++i)
+  {
+    points[i].point_m = Eigen::Vector3f(0.1f * i, -0.2f * i, 1.0f + i);
+    points[i].stripe = static_cast<std::uint16_t>(5 + i);
+    points[i].intensity = 50.0f + i;
+  }
+  sensor_msgs::PointCloud2 msg;
+  toMsg(points, &msg);
+  EXPECT_EQ(validateCloud(msg, 100), "");
+  pcl::PointCloud<StripePointXYZ> cloud;
+  fromMsg(msg, &cloud);
+  ASSERT_EQ(cloud.size(), 3u);
+  for (int i = 0; i < 3; ++i)
+  {
+    EXPECT_TRUE(cloud[i].getVector3fMap().isApprox(points[i].point_m));
+    EXPECT_EQ(cloud[i].stripe, points[i].stripe);
+    EXPECT_FLOAT_EQ(cloud[i].intensity, points[i].intensity);
+  }
+  sensor_msgs::PointCloud2 again;
+  toMsg(cloud, &again);
+  EXPECT_EQ(again.data, msg.data);
+  EXPECT_EQ(again.point_step, msg.point_step);
+}
+
+TEST(Conversions, MalformedCloudsAreRefused)
+{
+  std::vector<TriangulatedPoint> points(10);
+  sensor_msgs::PointCloud2 good;
+  toMsg(points, &good);
+  ASSERT_EQ(validateCloud(good, 100), "");
+  EXPECT_NE(validateCloud(good, 5), "") << "the point cap";
+
+  auto short_data = good;
+  short_data.data.pop_back();
+  EXPECT_NE(validateCloud(short_data, 100), "");
+
+  auto overflow = good;
+  overflow.width = overflow.height = 1u << 31;
+  EXPECT_NE(validateCloud(overflow, std::numeric_limits<std::size_t>::max()), "");
+
+  auto no_z = good;
+  no_z.fields.erase(no_z.fields.begin() + 2);
+  EXPECT_NE(validateCloud(no_z, 100).find("'z'"), std::string::npos);
+
+  auto double_x = good;
+  double_x.fields[0].datatype = sensor_msgs::PointField::FLOAT64;
+  EXPECT_NE(validateCloud(double_x, 100), "");
+
+  auto outside = good;
+  outside.fields[3].offset = outside.point_step;
+  EXPECT_NE(validateCloud(outside, 100), "");
+}
+
+TEST(Conversions, ImageValidation)
+{
+  sensor_msgs::Image image;
+  image.width = 4;
+  image.height = 3;
+  image.encoding = "mono8";
+  image.step = 4;
+  image.data.resize(12);
+  EXPECT_EQ(validateImage(image), "");
+  for (const char* encoding : {"mono16", "bgr8", "rgb8"})
+  {
+    auto other = image;
+    other.encoding = encoding;
+    other.step = encoding == std::string("mono16") ? 8 : 12;
+    other.data.resize(other.step * other.height);
+    EXPECT_EQ(validateImage(other), "") << encoding;
+  }
+  auto unsupported = image;
+  unsupported.encoding = "32FC1";
+  EXPECT_NE(validateImage(unsupported).find("encoding"), std::string::npos);
+  auto short_step = image;
+  short_step.step = 3;
+  EXPECT_NE(validateImage(short_step), "");
+  auto short_data = image;
+  short_data.data.resize(11);
+  EXPECT_NE(validateImage(short_data), "");
+  auto empty = image;
+  empty.width = 0;
+  EXPECT_NE(validateImage(empty), "");
+  auto huge = image;
+  huge.height = 1u << 31;
+  huge.step = 1u << 31;
+  EXPECT_NE(validateImage(huge), "");
+}
+
+}  // namespace trinocular_nbv

@@ -1,0 +1,6 @@
+<library path="lib/libtrinocular_nbv_test_nodelets">
+  <class name="trinocular_nbv_test/zero_copy_probe" type="trinocular_nbv_test::ZeroCopyProbeNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Test only: reports the address of every image, camera_info and cloud it receives.</description>
+  </class>
+</library>
