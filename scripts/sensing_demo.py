@@ -187,13 +187,13 @@ def main():
     u = info.K[0] * points['x'] / points['z'] + info.K[2]
     v = info.K[4] * points['y'] / points['z'] + info.K[5]
     ax_image.imshow(image, cmap='gray', vmin=0, vmax=255)
-    ax_image.scatter(u, v, c=points['stripe'], cmap='hsv', s=0.3, linewidths=0)
+    ax_image.scatter(u, v, c=points['stripe'], cmap='hsv', s=1.5, linewidths=0)
     ax_image.set_title('left image at pan 0, with the stripe peaks of accepted pairs (colour: stripe index)')
     ax_image.set_axis_off()
     for kind, shape in solids(world):
         ax_top.fill(shape[:, 0], shape[:, 1], color='0.25' if kind == 'wall' else '0.6', zorder=1)
     cloud = np.concatenate(world_points)
-    scatter = ax_top.scatter(cloud[:, 0], cloud[:, 1], c=cloud[:, 2], cmap='viridis', s=0.5, zorder=2,
+    scatter = ax_top.scatter(cloud[:, 0], cloud[:, 1], c=cloud[:, 2], cmap='viridis', s=2.0, zorder=2,
                              linewidths=0)
     ax_top.plot(start[0], start[1], 'ro', zorder=3)
     ax_top.arrow(start[0], start[1], 0.4 * math.cos(start[2]), 0.4 * math.sin(start[2]), color='r',

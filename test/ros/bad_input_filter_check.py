@@ -1,6 +1,5 @@
 #!/usr/bin/python3
 """Feeds faulty clouds into the cloud filter and checks each is dropped with a diagnostic."""
-import time
 import unittest
 
 import numpy as np
@@ -11,7 +10,7 @@ from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import PointCloud2, PointField
 
 from cloud_util import wait_for
-from fault_util import OutputWatch, manager_alive
+from fault_util import OutputWatch, assert_fault_dropped
 
 FRAME = 'test_sensor_frame'
 
@@ -52,23 +51,14 @@ class BadInputFilterTest(unittest.TestCase):
         self.pub.publish(msg)
         return msg.header.stamp
 
-    def assert_valid_cloud_processed(self):
-        self.assertTrue(self.watch.output_at(self.send(make_cloud(wall_points())), 2.0),
-                        'a valid cloud after the fault gave no output within 2 s')
+    def send_valid(self):
+        return self.send(make_cloud(wall_points()))
 
     def check_fault(self, name, msg, expected_words):
-        time.sleep(0.2)
-        self.watch.clear_diagnostics()
-        stamp = self.send(msg)
-        self.assertFalse(self.watch.output_at(stamp, 1.0), '%s: output published for the faulty cloud' % name)
-        status = self.watch.diagnostic_naming(expected_words, 5.0)
-        self.assertIsNotNone(status, '%s: no diagnostic at WARN or worse naming "%s"' % (name, expected_words))
-        rospy.loginfo('%s: dropped, diagnostic "%s"', name, status.message)
-        self.assertIsNotNone(manager_alive(), '%s: the manager died' % name)
-        self.assert_valid_cloud_processed()
+        assert_fault_dropped(self, self.watch, name, lambda: self.send(msg), self.send_valid, expected_words)
 
     def test_00_valid_cloud_is_filtered(self):
-        self.assert_valid_cloud_processed()
+        self.assertTrue(self.watch.output_at(self.send_valid(), 2.0))
 
     def test_nan_and_empty_clouds(self):
         self.check_fault('all-NaN cloud', make_cloud(np.full((500, 3), np.nan)), 'empty cloud')

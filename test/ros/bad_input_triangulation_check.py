@@ -11,7 +11,7 @@ import rostest
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from cloud_util import wait_for
-from fault_util import OutputWatch, manager_alive
+from fault_util import OutputWatch, assert_fault_dropped
 
 
 def image_array(msg):
@@ -81,22 +81,13 @@ class BadInputTest(unittest.TestCase):
     def fresh(self):
         return {k: copy.deepcopy(v) for k, v in self.valid.items()}
 
-    def assert_valid_pair_processed(self):
-        stamp = self.send(self.fresh())
-        self.assertTrue(self.watch.output_at(stamp, 2.0), 'a valid pair after the fault gave no cloud within 2 s')
+    def send_valid(self):
+        return self.send(self.fresh())
 
     def check_fault(self, name, mutate, expected_words):
         pair = self.fresh()
         mutate(pair)
-        time.sleep(0.2)
-        self.watch.clear_diagnostics()
-        stamp = self.send(pair)
-        self.assertFalse(self.watch.output_at(stamp, 1.0), '%s: a cloud was published for the faulty pair' % name)
-        status = self.watch.diagnostic_naming(expected_words, 5.0)
-        self.assertIsNotNone(status, '%s: no diagnostic at WARN or worse naming "%s"' % (name, expected_words))
-        rospy.loginfo('%s: dropped, diagnostic "%s"', name, status.message)
-        self.assertIsNotNone(manager_alive(), '%s: the manager died' % name)
-        self.assert_valid_pair_processed()
+        assert_fault_dropped(self, self.watch, name, lambda: self.send(pair), self.send_valid, expected_words)
 
     def check_accepted(self, name, mutate):
         pair = self.fresh()
@@ -105,7 +96,7 @@ class BadInputTest(unittest.TestCase):
         self.assertTrue(self.watch.output_at(stamp, 2.0), '%s: no cloud' % name)
 
     def test_00_valid_pair_gives_a_cloud(self):
-        self.assert_valid_pair_processed()
+        self.assertTrue(self.watch.output_at(self.send_valid(), 2.0))
 
     def test_converted_encodings(self):
         def mono16(p):
@@ -177,7 +168,7 @@ class BadInputTest(unittest.TestCase):
             time.sleep(0.1)
         self.assertFalse(self.watch.output_at(stamp, 1.0))
         self.assertIsNotNone(self.watch.diagnostic_naming('unsynchronized', 5.0))
-        self.assert_valid_pair_processed()
+        self.assertTrue(self.watch.output_at(self.send_valid(), 2.0))
 
     def test_images_without_stripes(self):
         def mutate(p):

@@ -1,5 +1,6 @@
 """Shared checks of the bad-input rostests: outputs by stamp and diagnostics naming a fault."""
 import threading
+import time
 
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -62,3 +63,19 @@ def manager_alive(manager='/trinocular_manager'):
         return rospy.ServiceProxy(manager + '/list', NodeletList)().nodelets
     except (rospy.ROSException, rospy.ServiceException):
         return None
+
+
+def assert_fault_dropped(test, watch, name, send_fault, send_valid, expected_words):
+    """The checks every fault ends with: the faulty input gave no output, a diagnostic at WARN or worse
+    names the fault, the manager is alive, and a valid input afterwards gives output within 2 s.
+    send_fault and send_valid publish one input each and return its stamp."""
+    time.sleep(0.2)
+    watch.clear_diagnostics()
+    stamp = send_fault()
+    test.assertFalse(watch.output_at(stamp, 1.0), '%s: output published for the faulty input' % name)
+    status = watch.diagnostic_naming(expected_words, 5.0)
+    test.assertIsNotNone(status, '%s: no diagnostic at WARN or worse naming "%s"' % (name, expected_words))
+    rospy.loginfo('%s: dropped, diagnostic "%s"', name, status.message)
+    test.assertIsNotNone(manager_alive(), '%s: the manager died' % name)
+    test.assertTrue(watch.output_at(send_valid(), 2.0), '%s: a valid input afterwards gave no output within 2 s'
+                    % name)
