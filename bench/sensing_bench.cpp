@@ -21,7 +21,9 @@
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <pcl/filters/statistical_outlier_removal.h>
 
+#include "trinocular_nbv/core/cloud_filter.h"
 #include "trinocular_nbv/core/stripe_detector.h"
 #include "trinocular_nbv/core/stripe_triangulator.h"
 #include "trinocular_nbv/core/trinocular_simulator.h"
@@ -178,6 +180,69 @@ void BM_StereoBM(benchmark::State& state)
   state.counters["valid_disparities"] = cv::countNonZero(disparity >= static_cast<float>(min_disparity));
 }
 
+/// The pair's triangulated cloud as the filter receives it, and the optical-to-base_link transform.
+pcl::PointCloud<StripePointXYZ> pairCloud(const SensingData& data)
+{
+  const StripeDetector detector;
+  const StripeTriangulator triangulator(data.stereo, data.projector);
+  std::vector<TriangulatedPoint> points;
+  triangulator.triangulate(detector.detect(data.left), detector.detect(data.right), &points, nullptr);
+  pcl::PointCloud<StripePointXYZ> cloud;
+  for (const TriangulatedPoint& p : points)
+  {
+    StripePointXYZ q;
+    q.getVector3fMap() = p.point_m;
+    q.intensity = p.intensity;
+    q.stripe = p.stripe;
+    cloud.push_back(q);
+  }
+  return cloud;
+}
+
+Eigen::Isometry3f opticalToBase()
+{
+  const HeadKinematics head = HeadKinematics::defaults();
+  return (head.T_base_tilt(0.0, 0.0) * head.T_tilt_left).cast<float>();
+}
+
+/// The filter stage with its defaults: transform, height band, voxel grid, radius outliers.
+void BM_CloudFilter(benchmark::State& state)
+{
+  const SensingData& data = sensingData(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const pcl::PointCloud<StripePointXYZ> cloud = pairCloud(data);
+  const CloudFilter filter{CloudFilterConfig()};
+  const Eigen::Isometry3f T_base_optical = opticalToBase();
+  pcl::PointCloud<StripePointXYZ> filtered;
+  CloudFilterStats stats;
+  for (auto _ : state)
+  {
+    filter.filter(cloud, T_base_optical, &filtered, &stats);
+    benchmark::DoNotOptimize(filtered.data());
+  }
+  state.counters["points_in"] = static_cast<double>(stats.input);
+  state.counters["points_out"] = static_cast<double>(stats.output);
+}
+
+/// For scale: PCL's statistical outlier removal alone on the full cloud, the order the filter avoids.
+void BM_StatisticalOutliersOnFullCloud(benchmark::State& state)
+{
+  const SensingData& data = sensingData(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  auto xyz = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (const StripePointXYZ& p : pairCloud(data))
+    xyz->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> outliers;
+  outliers.setMeanK(8);
+  outliers.setStddevMulThresh(1.0);
+  pcl::PointCloud<pcl::PointXYZ> kept;
+  for (auto _ : state)
+  {
+    outliers.setInputCloud(xyz);
+    outliers.filter(kept);
+    benchmark::DoNotOptimize(kept.data());
+  }
+  state.counters["points_in"] = static_cast<double>(xyz->size());
+}
+
 /// The floor: reading every pixel of both images once.
 void BM_PlainRead(benchmark::State& state)
 {
@@ -211,6 +276,8 @@ BENCHMARK(BM_DetectOneImage)->Apply(resolutions);
 BENCHMARK(BM_Triangulate)->Apply(resolutions);
 BENCHMARK(BM_StereoBM)->Apply(resolutions);
 BENCHMARK(BM_PlainRead)->Apply(resolutions);
+BENCHMARK(BM_CloudFilter)->Apply(resolutions);
+BENCHMARK(BM_StatisticalOutliersOnFullCloud)->Apply(resolutions);
 
 /// The console output, plus the real time per iteration of every run for the summary.
 class SummaryReporter : public benchmark::ConsoleReporter
@@ -240,11 +307,12 @@ public:
     ConsoleReporter::ReportRuns(runs);
   }
 
-  /// Pairs per second of the chain, StereoBM and the plain read, and the ratios, per resolution.
+  /// Pairs per second of the chain, StereoBM and the plain read, and the ratios, per resolution; the
+  /// filter stage's time per frame beside PCL's statistical outlier removal on the full cloud.
   void printSummary() const
   {
-    std::printf("\n%-10s %14s %14s %14s %14s %14s\n", "image", "ours pairs/s", "StereoBM", "plain read",
-                "ours/StereoBM", "ours/read");
+    std::printf("\n%-10s %14s %14s %14s %14s %14s %12s %12s\n", "image", "ours pairs/s", "StereoBM", "plain read",
+                "ours/StereoBM", "ours/read", "filter ms", "full SOR ms");
     for (const std::string& args : order_)
     {
       const std::map<std::string, double>& by_name = seconds_.at(args);
@@ -252,13 +320,18 @@ public:
         const auto it = by_name.find(name);
         return it == by_name.end() ? 0.0 : 1.0 / it->second;
       };
+      const auto milliseconds = [&](const char* name) {
+        const auto it = by_name.find(name);
+        return it == by_name.end() ? 0.0 : 1e3 * it->second;
+      };
       const double ours = rate("BM_TrinocularChain");
       const double block_matching = rate("BM_StereoBM");
       const double read = rate("BM_PlainRead");
       if (ours > 0.0 && block_matching > 0.0 && read > 0.0)
       {
-        std::printf("%-10s %14.1f %14.1f %14.1f %14.3f %14.4f\n", args.c_str(), ours, block_matching, read,
-                    ours / block_matching, ours / read);
+        std::printf("%-10s %14.1f %14.1f %14.1f %14.3f %14.4f %12.2f %12.2f\n", args.c_str(), ours, block_matching,
+                    read, ours / block_matching, ours / read, milliseconds("BM_CloudFilter"),
+                    milliseconds("BM_StatisticalOutliersOnFullCloud"));
       }
     }
   }
