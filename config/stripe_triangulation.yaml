@@ -26,7 +26,8 @@ saturation_grey: 255
 
 # Matching. Largest distance of p3 (the point where the epipolar lines of p1 and p2 meet in the
 # projector image) from its stripe [projector px]. Default 0.3: at least 3.6 sigma of the p3 noise out to
-# 3 m, and tight enough that few wrong pairs pass, so fewer left peaks are dropped as ambiguous.
+# 3 m (default sensor noise, normal incidence), and tight enough that few wrong pairs pass, so fewer left
+# peaks are dropped as ambiguous.
 stripe_tolerance_px: 0.3
 # Largest row difference of the undistorted peaks of a pair (raw distorted input) [px]. Default 0.5.
 row_tolerance_px: 0.5

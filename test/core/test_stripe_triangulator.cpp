@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <random>
@@ -129,6 +130,18 @@ std::vector<Truth> planeTruth(const Rig& rig, const Eigen::Vector3d& normal, dou
   return truth;
 }
 
+/// The truth of a row and stripe, which the caller knows to exist.
+const Truth& truthAt(const std::vector<Truth>& truth, int row, int stripe)
+{
+  const auto it =
+      std::find_if(truth.begin(), truth.end(), [&](const Truth& t) { return t.row == row && t.stripe == stripe; });
+  if (it == truth.end())
+  {
+    throw std::logic_error("no truth at that row and stripe");
+  }
+  return *it;
+}
+
 StripePeak peakAt(double u, double v)
 {
   StripePeak peak;
@@ -202,14 +215,15 @@ Comparison compare(const Rig& rig, const std::vector<Truth>& truth, const std::v
 
 /**
  * A plane and the fraction of its stripe points that must be recovered at the default stripe tolerance
- * (0.8 px) and at a tight one (0.3 px).
+ * (0.3 px) and at a loose one (0.8 px).
  *
  * Not all are: a wrong pair (left stripe i, right stripe j) reprojects to u3 = 0.7 u_i + 0.3 u_j +
  * 0.21 (s_i - s_j) in the projector (s the true disparities), which misses the stripes by 0.1 spacing on
  * a fronto-parallel plane only where the stripes are evenly spaced. Their columns follow tan(theta), so
  * near the edge of the field the pairs j = i - 7 (depth about 0.41 to 0.45 m) come within 0.19 to 0.71 px
- * of a stripe; on a slanted plane the disparity term moves u3 anywhere. Such left peaks have two passing
- * partners and are dropped as ambiguous: lost, never wrong.
+ * of a stripe; on a slanted plane the disparity term moves u3 anywhere. Such wrong pairs form continuous
+ * stripes of their own, so the continuity check keeps them: the left peaks have two supported partners
+ * and are dropped as ambiguous: lost, never wrong.
  */
 struct Scene
 {
@@ -217,31 +231,39 @@ struct Scene
   Eigen::Vector3d normal;
   double d;
   double recovered_default;
-  double recovered_tight;
+  double recovered_loose;
 };
 
-constexpr double kTightTolerancePx = 0.3;
+constexpr double kLooseTolerancePx = 0.8;
 
 std::vector<Scene> scenes()
 {
   // Fronto-parallel planes at the paper's ranges and a plane slanted by 40 degrees about the vertical.
   const double slant = 40.0 * M_PI / 180.0;
   return {{"plane 0.7 m", Eigen::Vector3d::UnitZ(), 0.7, 1.0, 1.0},
-          {"plane 1.4 m", Eigen::Vector3d::UnitZ(), 1.4, 0.88, 0.99},
-          {"plane 2.1 m", Eigen::Vector3d::UnitZ(), 2.1, 0.85, 0.95},
+          {"plane 1.4 m", Eigen::Vector3d::UnitZ(), 1.4, 0.99, 0.88},
+          {"plane 2.1 m", Eigen::Vector3d::UnitZ(), 2.1, 0.95, 0.85},
           {"slanted 40 deg at 1.4 m", Eigen::Vector3d(std::sin(slant), 0.0, std::cos(slant)), 1.4 * std::cos(slant),
-           0.6, 0.85}};
+           0.85, 0.6}};
+}
+
+/// The default config without the continuity check, for hand-made peaks in a single row.
+StripeTriangulatorConfig singleRowConfig()
+{
+  StripeTriangulatorConfig config;
+  config.continuity_rows = 0;
+  return config;
 }
 
 TEST(StripeTriangulator, RecoversExactPeaksOfPlanes)
 {
   const Rig rig = simulatorRig();
-  StripeTriangulatorConfig tight;
-  tight.stripe_tolerance_px = kTightTolerancePx;
-  for (const bool is_tight : {false, true})
+  StripeTriangulatorConfig loose;
+  loose.stripe_tolerance_px = kLooseTolerancePx;
+  for (const bool is_loose : {false, true})
   {
     const StripeTriangulator triangulator(rig.stereo, rig.projector,
-                                          is_tight ? tight : StripeTriangulatorConfig());
+                                          is_loose ? loose : StripeTriangulatorConfig());
     for (const Scene& scene : scenes())
     {
       const std::vector<Truth> truth = planeTruth(rig, scene.normal, scene.d);
@@ -261,13 +283,15 @@ TEST(StripeTriangulator, RecoversExactPeaksOfPlanes)
         stripes.insert(p.stripe);
       }
       std::printf("[ EXACT    ] tolerance %.1f px, %-24s %d of %zu recovered, %d wrong, largest error %.2g m; "
-                  "%d candidate pairs, %d rejected, %d ambiguous; %.2f ms\n",
+                  "%d candidate pairs, %d rejected, %d ambiguous, %d isolated; %.2f ms\n",
                   triangulator.config().stripe_tolerance_px, scene.name, c.matched, truth.size(), c.wrong,
-                  c.max_error_m, stats.candidate_pairs, stats.rejected_pairs, stats.ambiguous_peaks, ms);
+                  c.max_error_m, stats.candidate_pairs, stats.rejected_pairs, stats.ambiguous_peaks,
+                  stats.isolated_peaks, ms);
       EXPECT_EQ(c.wrong, 0) << scene.name;
       EXPECT_LT(c.max_error_m, 1e-4) << scene.name;
-      EXPECT_GE(c.matched, (is_tight ? scene.recovered_tight : scene.recovered_default) * truth.size()) << scene.name;
-      EXPECT_LE(static_cast<int>(truth.size()) - c.matched, stats.ambiguous_peaks) << "lost points are ambiguous";
+      EXPECT_GE(c.matched, (is_loose ? scene.recovered_loose : scene.recovered_default) * truth.size()) << scene.name;
+      EXPECT_LE(static_cast<int>(truth.size()) - c.matched, stats.ambiguous_peaks + stats.isolated_peaks)
+          << "lost points are ambiguous or isolated";
       EXPECT_EQ(stats.left_peaks, static_cast<int>(left.size()));
       EXPECT_EQ(stats.right_peaks, static_cast<int>(right.size()));
       EXPECT_EQ(stats.points, static_cast<int>(points.size()));
@@ -312,37 +336,54 @@ TEST(StripeTriangulator, NoisyPeaksGiveTheExpectedDepthError)
 
 TEST(StripeTriangulator, SpuriousPeaksAreRejected)
 {
-  // A scene without ambiguous true peaks (see Scene): there every true peak has its partner, so a
-  // spurious peak (noise, a reflection) in one image either finds no partner passing the test or makes
-  // the partner it finds ambiguous; it never yields a point. (Where a true left peak is ambiguous, its
-  // right partner is unclaimed and a spurious left peak passing with it alone does yield a point.)
+  // A spurious peak (noise, a reflection) in one image either finds no partner passing the test, or
+  // makes the partner it finds ambiguous, or, where the true partner of that peak is unclaimed (its
+  // own left peak ambiguous), passes with it alone: a wrong point, off the surface. Without the
+  // continuity check such points get through; with it they are isolated (a spurious peak has no
+  // neighbours of its stripe in the adjacent rows) and dropped.
   const Rig rig = simulatorRig();
-  const StripeTriangulator triangulator(rig.stereo, rig.projector);
-  const std::vector<Truth> truth = planeTruth(rig, Eigen::Vector3d::UnitZ(), 0.7);
-  std::vector<StripePeak> left;
-  std::vector<StripePeak> right;
-  peaksOf(truth, 0.0, 0, &left, &right);
-  std::mt19937_64 rng(23);
-  std::uniform_real_distribution<double> column(0.0, rig.stereo.left.width_px - 1.0);
-  for (int side = 0; side < 2; ++side)
+  const StripeTriangulator checking(rig.stereo, rig.projector);
+  const StripeTriangulator unchecked(rig.stereo, rig.projector, singleRowConfig());
+  for (const Scene& scene : scenes())
   {
-    std::vector<StripePeak> spurious = side == 0 ? left : right;
-    for (int v = 0; v < rig.stereo.left.height_px; ++v)
+    const std::vector<Truth> truth = planeTruth(rig, scene.normal, scene.d);
+    std::vector<StripePeak> left;
+    std::vector<StripePeak> right;
+    peaksOf(truth, 0.0, 0, &left, &right);
+    std::vector<TriangulatedPoint> clean;
+    checking.triangulate(left, right, &clean, nullptr);
+    std::mt19937_64 rng(23);
+    std::uniform_real_distribution<double> column(0.0, rig.stereo.left.width_px - 1.0);
+    for (int side = 0; side < 2; ++side)
     {
-      spurious.push_back(peakAt(column(rng), v));
-      spurious.push_back(peakAt(column(rng), v));
+      std::vector<StripePeak> spurious = side == 0 ? left : right;
+      for (int v = 0; v < rig.stereo.left.height_px; ++v)
+      {
+        spurious.push_back(peakAt(column(rng), v));
+        spurious.push_back(peakAt(column(rng), v));
+      }
+      sortByRowThenColumn(&spurious);
+      for (const StripeTriangulator* triangulator : {&unchecked, &checking})
+      {
+        std::vector<TriangulatedPoint> points;
+        TriangulationStats stats;
+        triangulator->triangulate(side == 0 ? spurious : left, side == 0 ? right : spurious, &points, &stats);
+        const Comparison c = compare(rig, truth, points, 1e-4);
+        const bool checked = triangulator == &checking;
+        std::printf("[ SPURIOUS ] %-24s %d spurious %s peaks, continuity %s: %d of %zu points kept, %d wrong, "
+                    "%d ambiguous, %d isolated\n",
+                    scene.name, 2 * rig.stereo.left.height_px, side == 0 ? "left" : "right",
+                    checked ? "on " : "off", c.matched, truth.size(), c.wrong, stats.ambiguous_peaks,
+                    stats.isolated_peaks);
+        if (checked)
+        {
+          EXPECT_EQ(c.wrong, 0) << scene.name;
+          EXPECT_GE(c.matched, 0.985 * clean.size()) << scene.name << ": 2 spurious peaks a row cost under 1.5 %";
+          EXPECT_LE(static_cast<int>(truth.size()) - c.matched, stats.ambiguous_peaks + stats.isolated_peaks)
+              << "a lost point is an ambiguous or isolated one";
+        }
+      }
     }
-    sortByRowThenColumn(&spurious);
-    std::vector<TriangulatedPoint> points;
-    TriangulationStats stats;
-    triangulator.triangulate(side == 0 ? spurious : left, side == 0 ? right : spurious, &points, &stats);
-    const Comparison c = compare(rig, truth, points, 1e-4);
-    std::printf("[ SPURIOUS ] %d spurious %s peaks: %d of %zu points kept, %d wrong, %d ambiguous\n",
-                2 * rig.stereo.left.height_px, side == 0 ? "left" : "right", c.matched, truth.size(), c.wrong,
-                stats.ambiguous_peaks);
-    EXPECT_EQ(c.wrong, 0);
-    EXPECT_GE(c.matched, 0.9 * truth.size());
-    EXPECT_LE(static_cast<int>(truth.size()) - c.matched, stats.ambiguous_peaks) << "a lost point is an ambiguous one";
   }
 }
 
@@ -350,7 +391,7 @@ TEST(StripeTriangulator, SpuriousPeaksAreRejected)
 TEST(StripeTriangulator, AmbiguousMatchesAreDropped)
 {
   const Rig rig = simulatorRig();
-  const StripeTriangulator triangulator(rig.stereo, rig.projector);
+  const StripeTriangulator triangulator(rig.stereo, rig.projector, singleRowConfig());
   const double v = 200.0;
   // The left ray through u1 meets stripes k and k + 1 of the projector at two depths; a right peak at
   // each of those depths passes the test with the same left peak.
@@ -394,6 +435,129 @@ TEST(StripeTriangulator, AmbiguousMatchesAreDropped)
   ASSERT_EQ(points.size(), 1u);
   EXPECT_EQ(points[0].stripe, 15);
   EXPECT_LT((points[0].point_m.cast<double>() - t.point_m).norm(), 1e-4);
+}
+
+/// Where the true partner of a left peak is missing, a wrong partner can pass alone: a point far off.
+TEST(StripeTriangulator, IsolatedMatchesAreDropped)
+{
+  const Rig rig = simulatorRig();
+  const std::vector<Truth> truth = planeTruth(rig, Eigen::Vector3d::UnitZ(), 1.4);
+  // In row 200 the left peak of stripe 15 goes undetected and a spurious left peak appears where the
+  // ray through it meets stripe 16 at the depth of stripe 15's right peak (about 0.95 m): the pair
+  // passes, and that right peak has no other claimant.
+  const Truth& t = truthAt(truth, 200, 15);
+  const double fx = rig.stereo.P_left(0, 0);
+  const double z_wrong = fx * (kBaselineM - kProjectorOffsetM) / (rig.projector.stripe_columns_px[16] - t.u_right);
+  std::vector<StripePeak> left;
+  std::vector<StripePeak> right;
+  peaksOf(truth, 0.0, 0, &left, &right);
+  const auto undetected = std::find_if(left.begin(), left.end(), [&](const StripePeak& p) {
+    return p.v_px == t.row && std::abs(p.u_px - t.u_left) < 1e-3;
+  });
+  ASSERT_TRUE(undetected != left.end());
+  left.erase(undetected);
+  left.push_back(peakAt(t.u_right + fx * kBaselineM / z_wrong, t.row));
+  sortByRowThenColumn(&left);
+
+  for (const bool checked : {false, true})
+  {
+    const StripeTriangulator triangulator(rig.stereo, rig.projector,
+                                          checked ? StripeTriangulatorConfig() : singleRowConfig());
+    std::vector<TriangulatedPoint> points;
+    TriangulationStats stats;
+    triangulator.triangulate(left, right, &points, &stats);
+    const Comparison c = compare(rig, truth, points, 1e-4);
+    const auto wrong = std::find_if(points.begin(), points.end(), [&](const TriangulatedPoint& p) {
+      return std::abs(p.point_m.z() - z_wrong) < 1e-3;
+    });
+    if (checked)
+    {
+      EXPECT_EQ(c.wrong, 0);
+      EXPECT_TRUE(wrong == points.end());
+      EXPECT_EQ(stats.isolated_peaks, 1);
+    }
+    else
+    {
+      ASSERT_EQ(c.wrong, 1);
+      ASSERT_TRUE(wrong != points.end());
+      EXPECT_EQ(wrong->stripe, 16);
+      EXPECT_EQ(stats.isolated_peaks, 0);
+    }
+    EXPECT_EQ(c.matched, static_cast<int>(truth.size()) - 1);
+  }
+}
+
+/// Two passing partners, of which only the true one continues the stripe in the neighbouring rows.
+TEST(StripeTriangulator, ContinuityResolvesAmbiguity)
+{
+  const Rig rig = simulatorRig();
+  const std::vector<Truth> plane = planeTruth(rig, Eigen::Vector3d::UnitZ(), 1.0);
+  std::vector<Truth> truth;
+  std::copy_if(plane.begin(), plane.end(), std::back_inserter(truth),
+               [](const Truth& c) { return c.stripe == 15 && c.row >= 198 && c.row <= 202; });
+  ASSERT_EQ(truth.size(), 5u);
+  std::vector<StripePeak> left;
+  std::vector<StripePeak> right;
+  peaksOf(truth, 0.0, 0, &left, &right);
+  // In row 200 a right peak (spurious, or of another surface) where the left ray of stripe 15 meets
+  // stripe 14: it passes the test with that left peak, at another depth.
+  const Truth& t = truth[2];
+  const double fx = rig.stereo.P_left(0, 0);
+  const double z_wrong = fx * kProjectorOffsetM / (t.u_left - rig.projector.stripe_columns_px[14]);
+  right.push_back(peakAt(t.u_left - fx * kBaselineM / z_wrong, t.row));
+  sortByRowThenColumn(&right);
+
+  std::vector<TriangulatedPoint> points;
+  TriangulationStats stats;
+  StripeTriangulator(rig.stereo, rig.projector, singleRowConfig()).triangulate(left, right, &points, &stats);
+  EXPECT_EQ(points.size(), 4u);
+  EXPECT_EQ(stats.ambiguous_peaks, 1) << "without the check, row 200 has two passing partners";
+
+  StripeTriangulator(rig.stereo, rig.projector).triangulate(left, right, &points, &stats);
+  ASSERT_EQ(points.size(), 5u);
+  EXPECT_EQ(stats.ambiguous_peaks, 0);
+  EXPECT_EQ(stats.isolated_peaks, 0);
+  const Comparison c = compare(rig, truth, points, 1e-4);
+  EXPECT_EQ(c.matched, 5);
+  EXPECT_EQ(c.wrong, 0);
+}
+
+/// A true stripe is supported only by the same stripe, at a similar column and depth, in a near row.
+TEST(StripeTriangulator, ContinuityNeedsSameStripeNearby)
+{
+  const Rig rig = simulatorRig();
+  const std::vector<Truth> plane = planeTruth(rig, Eigen::Vector3d::UnitZ(), 1.0);
+  const auto at = [&](int row, int stripe) { return truthAt(plane, row, stripe); };
+  const auto count = [&](const std::vector<Truth>& truth, const StripeTriangulatorConfig& config) {
+    std::vector<StripePeak> left;
+    std::vector<StripePeak> right;
+    peaksOf(truth, 0.0, 0, &left, &right);
+    std::vector<TriangulatedPoint> points;
+    TriangulationStats stats;
+    StripeTriangulator(rig.stereo, rig.projector, config).triangulate(left, right, &points, &stats);
+    EXPECT_EQ(stats.isolated_peaks + static_cast<int>(points.size()), static_cast<int>(truth.size()));
+    return static_cast<int>(points.size());
+  };
+  const StripeTriangulatorConfig defaults;
+  EXPECT_EQ(count({at(200, 15), at(201, 15)}, defaults), 2);
+  EXPECT_EQ(count({at(200, 15), at(202, 15)}, defaults), 2) << "a one-row gap is bridged";
+  EXPECT_EQ(count({at(200, 15), at(203, 15)}, defaults), 0) << "beyond continuity_rows";
+  EXPECT_EQ(count({at(200, 15), at(201, 16)}, defaults), 0) << "another stripe";
+  StripeTriangulatorConfig three_rows;
+  three_rows.continuity_rows = 3;
+  EXPECT_EQ(count({at(200, 15), at(203, 15)}, three_rows), 2);
+
+  // The same stripe at another depth (another surface) or shifted in the image does not support.
+  const Truth near = at(200, 15);
+  const std::vector<Truth> far_plane = planeTruth(rig, Eigen::Vector3d::UnitZ(), 1.1);
+  const Truth& far = truthAt(far_plane, 201, 15);
+  EXPECT_GT(std::abs(far.u_left - near.u_left), defaults.continuity_column_px);
+  EXPECT_EQ(count({near, far}, defaults), 0);
+  StripeTriangulatorConfig wide;
+  wide.continuity_column_px = 10.0;
+  EXPECT_EQ(count({near, far}, wide), 0) << "depths differ by 10 %";
+  wide.continuity_depth_fraction = 0.15;
+  EXPECT_EQ(count({near, far}, wide), 2);
 }
 
 /// Raw pixels of a rectified-frame point in a camera with rectification R and intrinsics (K, D).
@@ -494,6 +658,16 @@ TEST(StripeTriangulator, RejectsInvalidCalibration)
   config = StripeTriangulatorConfig();
   config.stripe_tolerance_px = 0.0;
   EXPECT_THROW(StripeTriangulator(rig.stereo, rig.projector, config), std::invalid_argument);
+  config = StripeTriangulatorConfig();
+  config.continuity_rows = -1;
+  EXPECT_THROW(StripeTriangulator(rig.stereo, rig.projector, config), std::invalid_argument);
+  config = StripeTriangulatorConfig();
+  config.continuity_column_px = 0.0;
+  EXPECT_THROW(StripeTriangulator(rig.stereo, rig.projector, config), std::invalid_argument);
+  config = StripeTriangulatorConfig();
+  config.continuity_depth_fraction = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(StripeTriangulator(rig.stereo, rig.projector, config), std::invalid_argument);
+  EXPECT_NO_THROW(StripeTriangulator(rig.stereo, rig.projector, singleRowConfig())) << "0 rows: check off";
 }
 
 TEST(StripeTriangulator, IgnoresNonFinitePeaks)
@@ -556,6 +730,7 @@ TEST(StripeTriangulator, EmptyInputGivesEmptyOutput)
   EXPECT_EQ(stats.candidate_pairs, 0);
   EXPECT_EQ(stats.points, 0);
   EXPECT_EQ(stats.stripes_found, 0);
+  EXPECT_EQ(stats.isolated_peaks, 0);
   triangulator.triangulate({peakAt(300.0, 100.0)}, {}, &points, &stats);
   EXPECT_TRUE(points.empty());
   EXPECT_EQ(stats.left_peaks, 1);
@@ -565,7 +740,7 @@ TEST(StripeTriangulator, EmptyInputGivesEmptyOutput)
 TEST(StripeTriangulator, KeepsStripeIndexAndIntensity)
 {
   const Rig rig = simulatorRig();
-  const StripeTriangulator triangulator(rig.stereo, rig.projector);
+  const StripeTriangulator triangulator(rig.stereo, rig.projector, singleRowConfig());
   const std::vector<Truth> truth = planeTruth(rig, Eigen::Vector3d::UnitZ(), 2.1);
   const Truth& t = truth[truth.size() / 2];
   StripePeak left = peakAt(t.u_left, t.row);
@@ -587,13 +762,13 @@ TEST(StripeTriangulator, HonoursRangeAndRowTolerance)
   const Truth& t = truth[truth.size() / 2];
   std::vector<TriangulatedPoint> points;
 
-  StripeTriangulatorConfig near_only;
+  StripeTriangulatorConfig near_only = singleRowConfig();
   near_only.max_range_m = 2.0;
   StripeTriangulator(rig.stereo, rig.projector, near_only)
       .triangulate({peakAt(t.u_left, t.row)}, {peakAt(t.u_right, t.row)}, &points, nullptr);
   EXPECT_TRUE(points.empty());
 
-  const StripeTriangulator triangulator(rig.stereo, rig.projector);
+  const StripeTriangulator triangulator(rig.stereo, rig.projector, singleRowConfig());
   triangulator.triangulate({peakAt(t.u_left, t.row)}, {peakAt(t.u_right, t.row + 0.4)}, &points, nullptr);
   EXPECT_EQ(points.size(), 1u);
   triangulator.triangulate({peakAt(t.u_left, t.row)}, {peakAt(t.u_right, t.row + 0.6)}, &points, nullptr);

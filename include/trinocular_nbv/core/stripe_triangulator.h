@@ -26,8 +26,8 @@ struct TriangulationStats
   int right_peaks = 0;       ///< peaks detected in the right image
   int candidate_pairs = 0;   ///< pairs on the same epipolar line within the disparity range
   int rejected_pairs = 0;    ///< candidate pairs refused by the trinocular test
-  int ambiguous_peaks = 0;   ///< left peaks with more than one match left, or sharing a right peak, all dropped
-  int isolated_peaks = 0;    ///< left peaks whose passing pairs all lack stripe continuity, dropped
+  int ambiguous_peaks = 0;   ///< left peaks with several (supported) passing pairs, or sharing their right peak
+  int isolated_peaks = 0;    ///< left peaks with passing pairs, none supported by stripe continuity
   int points = 0;            ///< points produced
   int stripes_found = 0;     ///< distinct stripe indices among the points
 };
@@ -55,17 +55,18 @@ struct StripeTriangulatorConfig
  * p3 lies on a stripe of the pattern. Computing p3 by reprojection stays exact when the three centres
  * are collinear, where l3 and m3 coincide.
  *
- * A pair can pass by coincidence (its true partner undetected, or a spurious peak), and one such point
- * far off the surface ruins the range statistics. A stripe, though, is a continuous curve in the image:
- * a true match has matches of the same stripe in the adjacent rows at a similar column and depth, a
- * coincidental one almost never. So a passing pair counts only when it is supported by a passing pair
- * of another left peak within continuity_rows rows (same stripe, left column within
- * continuity_column_px, depth within continuity_depth_fraction). A left peak keeps its single supported
- * pair; with several it is ambiguous, with none (but some passing) isolated, and dropped either way;
- * the continuity also settles ambiguities, the true chain being supported and the wrong pair rarely. A
- * right peak claimed by two left peaks drops both. Raw peaks are rectified with cv::undistortPoints (the
- * peaks, never the images) when a camera's raw pixels differ from its rectified ones (distortion, a
- * rectifying rotation, or K other than P); otherwise they are used as they are.
+ * A pair can pass by coincidence when the true partner went undetected or a peak is spurious, and one
+ * such point, far off the surface, ruins the range statistics. A stripe is a continuous curve in the
+ * image, a coincidence is not: a passing pair counts only when a passing pair of another left peak within
+ * continuity_rows rows has the same stripe, a left column within continuity_column_px and a depth within
+ * continuity_depth_fraction of its own. A left peak with one such pair gives a point; with several it is
+ * ambiguous, with none isolated, and dropped; as the true chain is supported and a stray wrong pair is
+ * not, the check also settles ambiguities. Wrong pairs forming a continuous family of their own (on some
+ * slanted surfaces) pass it. Two left peaks claiming one right peak are both dropped.
+ *
+ * Raw peaks are rectified with cv::undistortPoints (the peaks, never the images) when a camera's raw
+ * pixels differ from its rectified ones (distortion, a rectifying rotation, or K other than P);
+ * otherwise they are used as they are.
  * Immutable after construction: triangulate() is thread-safe.
  */
 class StripeTriangulator
