@@ -11,8 +11,9 @@ max_saturated_fraction: 0.5
 # Subscribe to the images only while trinocular/points has subscribers. Default true.
 lazy: true
 
-# Detection. Smallest stripe peak height above the local background [grey levels]. Default 8.
-min_amplitude_grey: 8.0
+# Detection. Smallest stripe peak height above the local background [grey levels]. Default 14
+# (the simulated ambient texture alone makes peaks of about 10).
+min_amplitude_grey: 14.0
 # The sub-pixel fit uses 2 * half_window_px + 1 samples around each peak [px]. Default 4.
 half_window_px: 4
 # Accepted range of the fitted Gaussian sigma [px]. Defaults 0.4 and 3.5.

@@ -18,7 +18,7 @@ constexpr int kMaxFitSamples = 2 * kMaxHalfWindowPx + kMaxPlateauPx;
 
 constexpr double kWindowWidths = 2.5;   // a refit spans this many fitted widths either side
 constexpr int kSaturationGapPx = 2;     // saturated samples this close belong to one top
-constexpr int kMinFitSamples = 5;       // four parameters and at least one degree of freedom
+constexpr int kMinFitSamples = 6;       // five parameters and at least one degree of freedom
 constexpr int kMaxIterations = 20;
 constexpr double kStepTolerance = 0.1;        // last step, in standard errors of the parameters
 constexpr double kNewtonStepTolerance = 0.5;  // last accepted Newton step, in standard errors
@@ -28,8 +28,9 @@ constexpr double kDuplicateSigmas = 2.0;      // peaks closer than this many wid
 constexpr double kQuantisationVariance = 1.0 / 12.0;  // uniform rounding error of one grey level
 constexpr double kMono16ToMono8 = 1.0 / 257.0;        // 65535 / 255
 
-/// Samples of one fit, positions relative to the candidate's centre (keeps the normal equations well
-/// conditioned), ascending.
+/// Samples of one fit, positions relative to the candidate's centre, ascending. That centre is the
+/// middle of the window (except at the ends of a row), so the background's offset and slope are nearly
+/// uncorrelated and the normal equations well conditioned.
 struct FitSamples
 {
   double x[kMaxFitSamples];
@@ -37,10 +38,13 @@ struct FitSamples
   int n = 0;
 };
 
-/// s(x) = b + a exp(-(x - x0)^2 / (2 w^2)).
+/// s(x) = b0 + b1 x + a exp(-(x - x0)^2 / (2 w^2)). The background is linear because the ambient
+/// texture, compressed on surfaces seen at grazing angles, slopes by a few grey levels per pixel under a
+/// stripe; a constant background biased weak stripes' centres by tenths of a pixel.
 struct GaussianParams
 {
-  double b = 0.0;
+  double b0 = 0.0;
+  double b1 = 0.0;
   double a = 0.0;
   double x0 = 0.0;
   double w = 1.0;
@@ -205,12 +209,13 @@ void evaluateGaussian(const FitSamples& s, const GaussianParams& p, double* g)
 bool levenbergMarquardt(const FitSamples& s, const double* weight, double max_width_px, double* g,
                         GaussianParams* params)
 {
+  constexpr int kParams = 5;
   double g_trial[kMaxFitSamples];
   const auto cost = [&](const GaussianParams& q, const double* gq) {
     double chi2 = 0.0;
     for (int i = 0; i < s.n; ++i)
     {
-      const double r = s.y[i] - q.b - q.a * gq[i];
+      const double r = s.y[i] - q.b0 - q.b1 * s.x[i] - q.a * gq[i];
       chi2 += weight[i] * r * r;
     }
     return chi2;
@@ -222,11 +227,11 @@ bool levenbergMarquardt(const FitSamples& s, const double* weight, double max_wi
   for (int iteration = 0; iteration < kMaxIterations; ++iteration)
   {
     // Normal matrix N = J' W J (lower triangle), J' W r and the curvature sum_i w_i r_i d2s_i, parameters
-    // in the order (b, a, x0, w). Those second derivatives involving b vanish, as does d2s/da2.
-    double n00 = 0.0, n10 = 0.0, n11 = 0.0, n20 = 0.0, n21 = 0.0, n22 = 0.0, n30 = 0.0, n31 = 0.0, n32 = 0.0,
-           n33 = 0.0;
-    double r0 = 0.0, r1 = 0.0, r2 = 0.0, r3 = 0.0;
-    double c21 = 0.0, c31 = 0.0, c22 = 0.0, c32 = 0.0, c33 = 0.0;
+    // in the order (b0, b1, a, x0, w). The model is linear in b0 and b1, and d2s/da2 vanishes: the
+    // curvature only touches the (a, x0, w) block.
+    double normal[kParams][kParams] = {};
+    double rhs[kParams] = {};
+    double c32 = 0.0, c42 = 0.0, c33 = 0.0, c43 = 0.0, c44 = 0.0;
     const double inv_w = 1.0 / p.w;
     const double inv_w2 = inv_w * inv_w;
     for (int i = 0; i < s.n; ++i)
@@ -234,53 +239,46 @@ bool levenbergMarquardt(const FitSamples& s, const double* weight, double max_wi
       const double u = (s.x[i] - p.x0) * inv_w;  // offset in widths
       const double u2 = u * u;
       const double ag = p.a * g[i];
-      const double j1 = g[i];
-      const double j2 = ag * u * inv_w;
-      const double j3 = ag * u2 * inv_w;
+      const double j[kParams] = {1.0, s.x[i], g[i], ag * u * inv_w, ag * u2 * inv_w};
       const double wt = weight[i];
-      const double wr = wt * (s.y[i] - p.b - ag);
-      n00 += wt;
-      n10 += wt * j1;
-      n11 += wt * j1 * j1;
-      n20 += wt * j2;
-      n21 += wt * j1 * j2;
-      n22 += wt * j2 * j2;
-      n30 += wt * j3;
-      n31 += wt * j1 * j3;
-      n32 += wt * j2 * j3;
-      n33 += wt * j3 * j3;
-      r0 += wr;
-      r1 += wr * j1;
-      r2 += wr * j2;
-      r3 += wr * j3;
+      const double wr = wt * (s.y[i] - p.b0 - p.b1 * s.x[i] - ag);
+      for (int r = 0; r < kParams; ++r)
+      {
+        const double wj = wt * j[r];
+        for (int c = 0; c <= r; ++c)
+        {
+          normal[r][c] += wj * j[c];
+        }
+        rhs[r] += wr * j[r];
+      }
       const double wrg = wr * g[i];
       const double wrag = wr * ag * inv_w2;
-      c21 += wrg * u * inv_w;
-      c31 += wrg * u2 * inv_w;
-      c22 += wrag * (u2 - 1.0);
-      c32 += wrag * u * (u2 - 2.0);
-      c33 += wrag * u2 * (u2 - 3.0);
+      c32 += wrg * u * inv_w;
+      c42 += wrg * u2 * inv_w;
+      c33 += wrag * (u2 - 1.0);
+      c43 += wrag * u * (u2 - 2.0);
+      c44 += wrag * u2 * (u2 - 3.0);
     }
-    const double normal[4][4] = {
-        {n00, 0.0, 0.0, 0.0}, {n10, n11, 0.0, 0.0}, {n20, n21, n22, 0.0}, {n30, n31, n32, n33}};
-    const double hessian[4][4] = {{n00, 0.0, 0.0, 0.0},
-                                  {n10, n11, 0.0, 0.0},
-                                  {n20, n21 - c21, n22 - c22, 0.0},
-                                  {n30, n31 - c31, n32 - c32, n33 - c33}};
-    const double rhs[4] = {r0, r1, r2, r3};
+    double hessian[kParams][kParams];
+    std::copy(&normal[0][0], &normal[0][0] + kParams * kParams, &hessian[0][0]);
+    hessian[3][2] -= c32;
+    hessian[4][2] -= c42;
+    hessian[3][3] -= c33;
+    hessian[4][3] -= c43;
+    hessian[4][4] -= c44;
 
     for (;;)
     {
       // Far from the minimum the full Hessian may be indefinite even when damped: Gauss-Newton there.
-      double step[4] = {};
+      double step[kParams] = {};
       bool solved = false;
       bool newton = false;
       for (int attempt = 0; attempt < 2 && !solved; ++attempt)
       {
         newton = attempt == 0 && lambda <= 1e-3;
-        const double(&base)[4][4] = attempt == 0 ? hessian : normal;
-        double damped[4][4];
-        for (int r = 0; r < 4; ++r)
+        const double(&base)[kParams][kParams] = attempt == 0 ? hessian : normal;
+        double damped[kParams][kParams];
+        for (int r = 0; r < kParams; ++r)
         {
           for (int c = 0; c < r; ++c)
           {
@@ -290,20 +288,20 @@ bool levenbergMarquardt(const FitSamples& s, const double* weight, double max_wi
         }
         solved = solveSymmetric(damped, rhs, step);
       }
-      const GaussianParams trial{p.b + step[0], p.a + step[1], p.x0 + step[2], p.w + step[3]};
+      const GaussianParams trial{p.b0 + step[0], p.b1 + step[1], p.a + step[2], p.x0 + step[3], p.w + step[4]};
       // A step may at most halve or double the width: from a poor start a long step can otherwise land
       // in the degenerate w -> 0 corner, where only the background is left to fit.
-      if (solved && std::isfinite(trial.a) && std::isfinite(trial.b) && std::isfinite(trial.x0) &&
-          trial.w > 0.5 * p.w && trial.w < 2.0 * p.w)
+      if (solved && std::isfinite(trial.a) && std::isfinite(trial.b0) && std::isfinite(trial.b1) &&
+          std::isfinite(trial.x0) && trial.w > 0.5 * p.w && trial.w < 2.0 * p.w)
       {
         // Converged when the step is small against the statistical uncertainty of every parameter,
         // step' N step bounding step_j^2 / (N^-1)_jj; near the minimum the Newton step leaves an error of
         // the order of its square. Such a step needs no cost check.
         double length2 = 0.0;
-        for (int r = 0; r < 4; ++r)
+        for (int r = 0; r < kParams; ++r)
         {
           double row = 0.0;
-          for (int c = 0; c < 4; ++c)
+          for (int c = 0; c < kParams; ++c)
           {
             row += (c <= r ? normal[r][c] : normal[c][r]) * step[c];
           }
@@ -348,7 +346,7 @@ bool levenbergMarquardt(const FitSamples& s, const double* weight, double max_wi
 }
 
 /**
- * Weighted least-squares fit of b + a exp(-(x - x0)^2 / (2 w^2)) with weights 1 / v_i, v_i = read^2 +
+ * Weighted least-squares fit of b0 + b1 x + a exp(-(x - x0)^2 / (2 w^2)) with weights 1 / v_i, v_i = read^2 +
  * (speckle a g_i)^2 + 1/12 from the noise model. The weights depend on the unknown profile; they are taken
  * from the initial estimate and kept fixed (feasible weighted least squares: a consistent first estimate
  * suffices for efficiency; re-weighting from the fit cost a second pass and changed the error by < 1 %).
@@ -475,28 +473,33 @@ void StripeDetector::detectRow(const float* samples, int count, float v_px, std:
     }
 
     // The window spans half_window_px samples either side of the plateau, so a saturated top keeps its
-    // flanks. The local background is the lower of the means of the two samples at either end: the
-    // window minimum, biased low by about 1.5 sigma of the noise, let ten times more noise maxima through
-    // to the (costly) fit, all to be rejected there.
+    // flanks. The local background is the line through the means of the two samples at either end, as
+    // the fit's is linear: on sloped ambient texture a constant level (the lower end, say) lets the
+    // texture's own rise pass as a peak. The window minimum, biased low by about 1.5 sigma of the noise,
+    // let ten times more noise maxima through to the (costly) fit, all to be rejected there.
     const int lo = std::max(0, first - half);
     const int hi = std::min(count - 1, last + half);
-    const float background = std::min(0.5f * (samples[lo] + samples[lo + 1]), 0.5f * (samples[hi - 1] + samples[hi]));
-    if (!(top - background >= config_.min_amplitude_grey))
+    const double centre = 0.5 * (first + last);
+    const double left_mean = 0.5 * (samples[lo] + samples[lo + 1]);
+    const double right_mean = 0.5 * (samples[hi - 1] + samples[hi]);
+    const double slope = (right_mean - left_mean) / (hi - lo - 1);  // hi - lo >= 2: the top has a sample each side
+    const auto background = [&](int k) { return left_mean + slope * (k - lo - 0.5); };
+    const double centre_background = left_mean + slope * (centre - lo - 0.5);
+    if (!(top - centre_background >= config_.min_amplitude_grey))
     {
       continue;
     }
 
     // Initial estimate: log-parabola through the top (or, when saturated, the two samples next to each
     // end of the plateau), background-subtracted.
-    const double centre = 0.5 * (first + last);
     double init_x[kMaxPlateauPx + 4];
     double init_y[kMaxPlateauPx + 4];
     int init_n = 0;
     const auto add_init = [&](int k) {
-      if (k >= 0 && k < count && samples[k] < saturation && samples[k] - background > 0.5f)
+      if (k >= 0 && k < count && samples[k] < saturation && samples[k] - background(k) > 0.5)
       {
         init_x[init_n] = k - centre;
-        init_y[init_n] = samples[k] - background;
+        init_y[init_n] = samples[k] - background(k);
         ++init_n;
       }
     };
@@ -519,12 +522,13 @@ void StripeDetector::detectRow(const float* samples, int count, float v_px, std:
     {
       p.x0 = 0.0;
       p.w = std::max(1.0, 0.5 * (last - first + 1));
-      p.a = top - background;
+      p.a = top - centre_background;
     }
     p.w = std::clamp(p.w, config_.min_width_px, config_.max_width_px);
-    p.b = background;
+    p.b0 = centre_background;
+    p.b1 = slope;
 
-    // A stripe wider than the window leaves its background to a trade-off between b, a and w: refit once
+    // A stripe wider than the window leaves its background to a trade-off between b0, b1, a and w: refit once
     // over +-kWindowWidths fitted widths.
     FitSamples fits[2];
     int fitted = -1;  // the attempt whose fit is kept

@@ -19,7 +19,7 @@ struct StripePeak
 /// @brief Detection thresholds; see config/stripe_triangulation.yaml for each key.
 struct StripeDetectorConfig
 {
-  double min_amplitude_grey = 8.0;   ///< smallest peak height above background accepted [grey levels]
+  double min_amplitude_grey = 14.0;  ///< smallest peak height above background accepted [grey levels]
   int half_window_px = 4;            ///< the fit uses 2 * half_window_px + 1 samples
   double min_width_px = 0.4;         ///< narrowest accepted Gaussian sigma [px]
   double max_width_px = 3.5;         ///< widest accepted Gaussian sigma [px]
@@ -32,8 +32,9 @@ struct StripeDetectorConfig
  * @brief Finds stripe peaks row by row with sub-pixel accuracy.
  *
  * Candidates are local maxima standing out from their neighbourhood by min_amplitude_grey; each is
- * refined by a weighted least-squares fit of a Gaussian on a constant background (Gauss-Newton,
- * weights from the noise model), which comes close to the Cramer-Rao bound of the noise.
+ * refined by a weighted least-squares fit of a Gaussian on a linear background (Levenberg-Marquardt,
+ * weights from the noise model), which comes close to the Cramer-Rao bound of the noise. The background
+ * is linear because ambient texture seen at grazing angles slopes under a stripe.
  * Stateless after construction: detect() is thread-safe.
  */
 class StripeDetector
