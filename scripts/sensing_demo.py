@@ -12,6 +12,7 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import rosgraph  # noqa: E402
 import rospy  # noqa: E402
 import yaml  # noqa: E402
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2  # noqa: E402
@@ -19,6 +20,8 @@ from std_msgs.msg import Float64  # noqa: E402
 
 _TYPES = {1: 'i1', 2: 'u1', 3: 'i2', 4: 'u2', 5: 'i4', 6: 'u4', 7: 'f4', 8: 'f8'}
 RANGE_BINS_M = [(0.4, 1.0), (1.0, 2.0), (2.0, 3.0)]
+# A point off its true depth by more than this fraction is a wrong match, not noise.
+GROSS_ERROR_FRACTION = 0.05
 
 
 def cloud_array(msg):
@@ -66,6 +69,7 @@ class Recorder:
 
     def on_joints(self, msg):
         self.joints = dict(zip(msg.name, msg.position))
+        self.joints_stamp_ns = msg.header.stamp.to_nsec()
 
     def frames_after(self, stamp_ns):
         """(left image, true depth, raw cloud) triples stamped after stamp_ns."""
@@ -118,6 +122,8 @@ def solids(world):
 
 
 def main():
+    # Started beside the launch file, the master may not be up yet.
+    wait(rosgraph.is_master_online, 60.0)
     rospy.init_node('sensing_demo')
     output_dir = os.path.abspath(rospy.get_param('~output_dir', 'demo_output'))
     world_file = rospy.get_param('~world_file')
@@ -137,7 +143,8 @@ def main():
     for pan in pans:
         pan_pub.publish(Float64(pan))
         wait(lambda: abs(recorder.joints['pan_joint'] - pan) < 1e-3, 60.0)
-        settled = rospy.Time.now().to_nsec()
+        # Stamps of the simulation, not this process's clock (which may not follow /clock yet).
+        settled = recorder.joints_stamp_ns
         with recorder.lock:
             recorder.filtered = []
         frames = wait(lambda: recorder.frames_after(settled)[:2] if len(recorder.frames_after(settled)) >= 2
@@ -161,25 +168,27 @@ def main():
     pan_pub.publish(Float64(0.0))
 
     z_all, e_all = np.concatenate(z_all), np.concatenate(e_all)
+    gross = np.abs(e_all) > GROSS_ERROR_FRACTION * z_all
     report = {'world': world.get('name', os.path.basename(world_file)), 'points': int(len(e_all)),
-              'points_at_depth_edges': edge_points, 'bins': []}
-    robust = 1.4826 * np.median(np.abs(e_all - np.median(e_all)))
-    report['outliers_beyond_5_sigma'] = float(np.mean(np.abs(e_all - np.median(e_all)) > 5 * robust))
-    lines = ['range accuracy against the true depth (%s, %d points, %d at depth edges left out)'
-             % (report['world'], len(e_all), edge_points),
-             '  range [m]    points   bias [mm]   std [mm]   robust std [mm]']
+              'points_at_depth_edges': edge_points, 'gross_errors': int(gross.sum()),
+              'gross_error_fraction': float(gross.mean()), 'bins': []}
+    lines = ['range accuracy against the true depth (%s, %d points of a %d-position pan sweep; %d at depth edges '
+             'left out)' % (report['world'], len(e_all), len(pans), edge_points),
+             '  range [m]    points   bias [mm]   std [mm]   robust std [mm]   gross errors',
+             '  (bias and std without the gross errors, off by more than %d %% of the depth)'
+             % (100 * GROSS_ERROR_FRACTION)]
     for lo, hi in RANGE_BINS_M:
         sel = (z_all >= lo) & (z_all < hi)
         if not np.any(sel):
             continue
-        e = e_all[sel]
-        entry = {'min_range_m': lo, 'max_range_m': hi, 'points': int(sel.sum()), 'bias_m': float(np.mean(e)),
-                 'std_m': float(np.std(e)), 'robust_std_m': float(1.4826 * np.median(np.abs(e - np.median(e))))}
+        e = e_all[sel & ~gross]
+        entry = {'min_range_m': lo, 'max_range_m': hi, 'points': int(sel.sum()), 'gross_errors': int(gross[sel].sum()),
+                 'bias_m': float(np.mean(e)), 'std_m': float(np.std(e)),
+                 'robust_std_m': float(1.4826 * np.median(np.abs(e - np.median(e))))}
         report['bins'].append(entry)
-        lines.append('  %.1f - %.1f  %8d   %+9.2f   %8.2f   %15.2f' % (lo, hi, entry['points'], 1e3 * entry['bias_m'],
-                                                                     1e3 * entry['std_m'],
-                                                                     1e3 * entry['robust_std_m']))
-    lines.append('  %.3f %% of points beyond 5 robust sigma' % (100 * report['outliers_beyond_5_sigma']))
+        lines.append('  %.1f - %.1f  %8d   %+9.2f   %8.2f   %15.2f   %6d (%.2f %%)'
+                     % (lo, hi, entry['points'], 1e3 * entry['bias_m'], 1e3 * entry['std_m'],
+                        1e3 * entry['robust_std_m'], entry['gross_errors'], 100.0 * entry['gross_errors'] / entry['points']))
 
     figure, (ax_image, ax_top) = plt.subplots(1, 2, figsize=(16, 6.5), gridspec_kw={'width_ratios': [1.1, 1]})
     image, points = front
