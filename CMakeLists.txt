@@ -14,8 +14,8 @@ endif()
 
 # One list for find_package and catkin_package.
 set(CATKIN_DEPS
-  roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs nav_msgs rosgraph_msgs
-  message_filters cv_bridge tf2 tf2_ros tf2_eigen diagnostic_updater pcl_conversions urdf)
+  roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs rosgraph_msgs
+  message_filters tf2 tf2_ros tf2_eigen diagnostic_updater urdf)
 
 find_package(catkin REQUIRED COMPONENTS ${CATKIN_DEPS} message_generation)
 find_package(Eigen3 REQUIRED)

@@ -19,15 +19,12 @@
   <depend>std_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>geometry_msgs</depend>
-  <depend>nav_msgs</depend>
   <depend>rosgraph_msgs</depend>
   <depend>message_filters</depend>
-  <depend>cv_bridge</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
   <depend>diagnostic_updater</depend>
-  <depend>pcl_conversions</depend>
   <depend>urdf</depend>
   <depend>eigen</depend>
   <depend>libpcl-all-dev</depend>

@@ -3,7 +3,6 @@
 #include <memory>
 #include <mutex>
 
-#include <cv_bridge/cv_bridge.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/publisher.h>
 #include <message_filters/subscriber.h>
@@ -11,10 +10,8 @@
 #include <message_filters/sync_policies/exact_time.h>
 #include <message_filters/synchronizer.h>
 #include <nodelet/nodelet.h>
-#include <opencv2/imgproc.hpp>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
-#include <sensor_msgs/image_encodings.h>
 
 #include "trinocular_nbv/core/stripe_triangulator.h"
 #include "trinocular_nbv/ros/config_loaders.h"
@@ -172,27 +169,9 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
   // Returns an empty string after publishing a cloud, else why the pair was dropped.
   std::string process(const Image& left, const CameraInfo& left_info, const Image& right, const CameraInfo& right_info)
   {
-    for (const Image* image : {&left, &right})
-    {
-      const std::string error = validateImage(*image);
-      if (!error.empty())
-        return "bad image: " + (image == &left ? std::string("left ") : std::string("right ")) + error;
-    }
-    if (left.width != right.width || left.height != right.height)
-      return "size mismatch: left " + std::to_string(left.width) + "x" + std::to_string(left.height) + ", right " +
-             std::to_string(right.width) + "x" + std::to_string(right.height);
-    if (left.width != left_info.width || left.height != left_info.height || right.width != right_info.width ||
-        right.height != right_info.height)
-      return "size mismatch: images and camera_info differ in size";
-    if (left.header.frame_id != left_info.header.frame_id || right.header.frame_id != right_info.header.frame_id)
-      return "frame mismatch: image frames '" + left.header.frame_id + "', '" + right.header.frame_id +
-             "' differ from their camera_info frames '" + left_info.header.frame_id + "', '" +
-             right_info.header.frame_id + "'";
-    if (left.header.frame_id == right.header.frame_id)
-      return "frame mismatch: left and right images share the frame '" + left.header.frame_id + "'";
-    if (std::abs((left.header.stamp - right.header.stamp).toSec()) > max_pair_offset_s_)
-      return "unsynchronized pair: left and right stamps differ by " +
-             std::to_string((left.header.stamp - right.header.stamp).toSec()) + " s";
+    const std::string invalid = validateStereoPair(left, left_info, right, right_info, max_pair_offset_s_);
+    if (!invalid.empty())
+      return invalid;
 
     std::shared_ptr<const StripeTriangulator> triangulator;
     const std::string calibration_error = triangulatorFor(left_info, right_info, &triangulator);
@@ -264,21 +243,6 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
     }
     *triangulator = triangulator_;
     return "";
-  }
-
-  // Shares mono images with the message (no copy); colour images are converted.
-  static void toGrey(const Image& image, cv::Mat* grey)
-  {
-    namespace enc = sensor_msgs::image_encodings;
-    const cv::Mat view(static_cast<int>(image.height), static_cast<int>(image.width),
-                       enc::bitDepth(image.encoding) == 16 ? CV_16UC1 : CV_8UC(enc::numChannels(image.encoding)),
-                       const_cast<std::uint8_t*>(image.data.data()), image.step);
-    if (image.encoding == enc::BGR8)
-      cv::cvtColor(view, *grey, cv::COLOR_BGR2GRAY);
-    else if (image.encoding == enc::RGB8)
-      cv::cvtColor(view, *grey, cv::COLOR_RGB2GRAY);
-    else
-      *grey = view;
   }
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)

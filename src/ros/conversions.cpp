@@ -4,6 +4,7 @@
 #include <cstring>
 #include <tuple>
 
+#include <opencv2/imgproc.hpp>
 #include <sensor_msgs/image_encodings.h>
 
 namespace trinocular_nbv
@@ -324,6 +325,49 @@ std::string validateImage(const sensor_msgs::Image& msg)
   if (msg.is_bigendian && enc::bitDepth(msg.encoding) > 8)
     return "big-endian 16-bit images are not supported";
   return "";
+}
+
+std::string validateStereoPair(const sensor_msgs::Image& left, const sensor_msgs::CameraInfo& left_info,
+                               const sensor_msgs::Image& right, const sensor_msgs::CameraInfo& right_info,
+                               double max_offset_s)
+{
+  for (const sensor_msgs::Image* image : {&left, &right})
+  {
+    const std::string error = validateImage(*image);
+    if (!error.empty())
+      return "bad image: " + std::string(image == &left ? "left " : "right ") + error;
+  }
+  if (left.width != right.width || left.height != right.height)
+    return "size mismatch: left " + std::to_string(left.width) + "x" + std::to_string(left.height) + ", right " +
+           std::to_string(right.width) + "x" + std::to_string(right.height);
+  if (left.width != left_info.width || left.height != left_info.height || right.width != right_info.width ||
+      right.height != right_info.height)
+    return "size mismatch: images and camera_info differ in size";
+  if (left.header.frame_id != left_info.header.frame_id || right.header.frame_id != right_info.header.frame_id)
+    return "frame mismatch: image frames '" + left.header.frame_id + "', '" + right.header.frame_id +
+           "' differ from their camera_info frames '" + left_info.header.frame_id + "', '" +
+           right_info.header.frame_id + "'";
+  if (left.header.frame_id == right.header.frame_id)
+    return "frame mismatch: left and right images share the frame '" + left.header.frame_id + "'";
+  const double offset_s = (left.header.stamp - right.header.stamp).toSec();
+  if (std::abs(offset_s) > max_offset_s)
+    return "unsynchronized pair: left and right stamps differ by " + std::to_string(offset_s) + " s";
+  return "";
+}
+
+void toGrey(const sensor_msgs::Image& image, cv::Mat* grey)
+{
+  namespace enc = sensor_msgs::image_encodings;
+  // cv::Mat has no const view; the view is only read.
+  const cv::Mat view(static_cast<int>(image.height), static_cast<int>(image.width),
+                     enc::bitDepth(image.encoding) == 16 ? CV_16UC1 : CV_8UC(enc::numChannels(image.encoding)),
+                     const_cast<std::uint8_t*>(image.data.data()), image.step);
+  if (image.encoding == enc::BGR8)
+    cv::cvtColor(view, *grey, cv::COLOR_BGR2GRAY);
+  else if (image.encoding == enc::RGB8)
+    cv::cvtColor(view, *grey, cv::COLOR_RGB2GRAY);
+  else
+    *grey = view;
 }
 
 }  // namespace trinocular_nbv

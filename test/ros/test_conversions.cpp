@@ -191,4 +191,84 @@ TEST(Conversions, ImageValidation)
   EXPECT_NE(validateImage(huge), "");
 }
 
+namespace
+{
+sensor_msgs::Image monoImage(const std::string& frame, std::uint32_t width = 4, std::uint32_t height = 3)
+{
+  sensor_msgs::Image image;
+  image.header.frame_id = frame;
+  image.header.stamp = ros::Time(10.0);
+  image.width = width;
+  image.height = height;
+  image.encoding = "mono8";
+  image.step = width;
+  image.data.assign(static_cast<std::size_t>(width) * height, 7);
+  return image;
+}
+
+sensor_msgs::CameraInfo infoOf(const sensor_msgs::Image& image)
+{
+  sensor_msgs::CameraInfo info;
+  info.header = image.header;
+  info.width = image.width;
+  info.height = image.height;
+  return info;
+}
+
+std::string category(const std::string& reason)
+{
+  return reason.substr(0, reason.find(':'));
+}
+}  // namespace
+
+TEST(Conversions, StereoPairValidation)
+{
+  const auto left = monoImage("left"), right = monoImage("right");
+  EXPECT_EQ(validateStereoPair(left, infoOf(left), right, infoOf(right), 0.0), "");
+
+  auto small = monoImage("right", 2, 3);
+  EXPECT_EQ(category(validateStereoPair(left, infoOf(left), small, infoOf(small), 0.0)), "size mismatch");
+  EXPECT_EQ(category(validateStereoPair(left, infoOf(small), right, infoOf(right), 0.0)), "size mismatch");
+  EXPECT_EQ(category(validateStereoPair(left, infoOf(right), right, infoOf(right), 0.0)), "frame mismatch");
+  const auto also_left = monoImage("left");
+  EXPECT_EQ(category(validateStereoPair(left, infoOf(left), also_left, infoOf(also_left), 0.0)), "frame mismatch");
+  auto late = right;
+  late.header.stamp += ros::Duration(0.01);
+  EXPECT_EQ(category(validateStereoPair(left, infoOf(left), late, infoOf(late), 0.005)), "unsynchronized pair");
+  EXPECT_EQ(validateStereoPair(left, infoOf(left), late, infoOf(late), 0.02), "");
+  auto broken = right;
+  broken.data.pop_back();
+  EXPECT_EQ(category(validateStereoPair(left, infoOf(left), broken, infoOf(broken), 0.0)), "bad image");
+}
+
+TEST(Conversions, GreyViewsShareMonoBuffersAndConvertColour)
+{
+  auto mono = monoImage("left");
+  cv::Mat grey;
+  toGrey(mono, &grey);
+  EXPECT_EQ(grey.data, mono.data.data()) << "mono8 must not be copied";
+  EXPECT_EQ(grey.type(), CV_8UC1);
+
+  auto mono16 = mono;
+  mono16.encoding = "mono16";
+  mono16.step = 8;
+  mono16.data.assign(24, 1);
+  toGrey(mono16, &grey);
+  EXPECT_EQ(grey.data, mono16.data.data());
+  EXPECT_EQ(grey.type(), CV_16UC1);
+
+  auto bgr = mono;
+  bgr.encoding = "bgr8";
+  bgr.step = 12;
+  bgr.data.assign(36, 0);
+  bgr.data[0] = 255;  // blue of the first pixel
+  toGrey(bgr, &grey);
+  EXPECT_EQ(grey.type(), CV_8UC1);
+  EXPECT_EQ(grey.at<std::uint8_t>(0, 0), 29);  // 0.114 * 255, OpenCV's BGR weights
+  auto rgb = bgr;
+  rgb.encoding = "rgb8";
+  toGrey(rgb, &grey);
+  EXPECT_EQ(grey.at<std::uint8_t>(0, 0), 76);  // the same byte read as red: 0.299 * 255
+}
+
 }  // namespace trinocular_nbv

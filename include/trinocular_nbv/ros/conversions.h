@@ -6,6 +6,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <opencv2/core.hpp>
 #include <pcl/point_cloud.h>
 
 #include "trinocular_nbv/ProjectorInfo.h"
@@ -58,5 +59,22 @@ void fromMsg(const sensor_msgs::PointCloud2& msg, pcl::PointCloud<StripePointXYZ
  * @return empty when usable, else the reason
  */
 std::string validateImage(const sensor_msgs::Image& msg);
+
+/**
+ * @brief Checks that two images and their camera_info form a usable stereo pair: each image valid
+ * (validateImage), equal sizes, image frames equal to their camera_info frames and distinct, stamps
+ * within max_offset_s.
+ * @return empty when usable, else the reason, starting with its category ("bad image", "size mismatch",
+ *         "frame mismatch", "unsynchronized pair")
+ */
+std::string validateStereoPair(const sensor_msgs::Image& left, const sensor_msgs::CameraInfo& left_info,
+                               const sensor_msgs::Image& right, const sensor_msgs::CameraInfo& right_info,
+                               double max_offset_s);
+
+/**
+ * @brief A grey view of a validated image: mono8 and mono16 share the message's buffer (no copy), bgr8
+ * and rgb8 are converted. The view lives as long as the message.
+ */
+void toGrey(const sensor_msgs::Image& image, cv::Mat* grey);
 
 }  // namespace trinocular_nbv
