@@ -98,7 +98,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(trinocular_nbv_test_nodelets ${catkin_LIBRARIES})
   add_dependencies(trinocular_nbv_test_nodelets ${catkin_EXPORTED_TARGETS})
 
-  foreach(t plugins accuracy zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz)
+  foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

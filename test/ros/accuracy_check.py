@@ -8,7 +8,7 @@ import rospy
 import rostest
 import tf2_ros
 from geometry_msgs.msg import Pose2D
-from sensor_msgs.msg import PointCloud2
+from sensor_msgs.msg import CameraInfo, PointCloud2
 
 from cloud_util import cloud_to_array, wait_for
 
@@ -48,6 +48,9 @@ class AccuracyTest(unittest.TestCase):
         frames = rospy.get_param('~frames_per_distance')
         max_outliers = rospy.get_param('~max_outlier_fraction')
         offset = self.camera_offset_x()
+        info = rospy.wait_for_message('/trinocular/left/camera_info', CameraInfo, timeout=30.0)
+        self.assertEqual(any(abs(k) > 0.0 for k in info.D), rospy.get_param('~distorted', False),
+                         'camera_info distortion %s is not what the test expects' % list(info.D))
         results = []
         for distance, sigma_paper in zip(distances, paper):
             self.pose_pub.publish(Pose2D(x=face_x - distance - offset, y=0.0, theta=0.0))
