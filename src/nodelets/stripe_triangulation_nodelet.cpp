@@ -1,5 +1,6 @@
 // Stripe triangulation nodelet: synchronized stereo images + camera_info and the projector's calibration
 // in, the triangulated cloud (left optical frame) out.
+#include <future>
 #include <memory>
 #include <mutex>
 
@@ -191,8 +192,10 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
                (grey == &left_grey ? std::string("left") : std::string("right")) + " image is saturated";
     }
 
+    // Detection is most of the work and the images are independent: the right one runs on a second core.
+    auto right_detection = std::async(std::launch::async, [&] { return detector_->detect(right_grey); });
     const std::vector<StripePeak> left_peaks = detector_->detect(left_grey);
-    const std::vector<StripePeak> right_peaks = detector_->detect(right_grey);
+    const std::vector<StripePeak> right_peaks = right_detection.get();
     std::vector<TriangulatedPoint> points;
     TriangulationStats stats;
     triangulator->triangulate(left_peaks, right_peaks, &points, &stats);
