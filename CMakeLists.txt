@@ -22,6 +22,8 @@ find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
 find_package(PCL REQUIRED COMPONENTS common filters)
 find_package(yaml-cpp REQUIRED)
+find_package(mrpt-maps REQUIRED)
+find_package(mrpt-slam REQUIRED)
 
 add_message_files(FILES ProjectorInfo.msg)
 generate_messages(DEPENDENCIES std_msgs)
@@ -44,8 +46,10 @@ add_library(trinocular_nbv_core
   src/core/trinocular_simulator.cpp
   src/core/stripe_detector.cpp
   src/core/stripe_triangulator.cpp
-  src/core/cloud_filter.cpp)
-target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp)
+  src/core/cloud_filter.cpp
+  src/core/occupancy_mapper.cpp
+  src/core/local_map_registration.cpp)
+target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp mrpt::maps mrpt::slam)
 
 # ROS adapters: message conversions and parameter loaders.
 add_library(trinocular_nbv_ros
@@ -86,7 +90,7 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(test/ros USE_TEST_DEPENDENCIES)
 
   foreach(name world world_raycaster pan_tilt_head trinocular_simulator stripe_detector
-               stripe_triangulator cloud_filter)
+               stripe_triangulator cloud_filter occupancy_mapper local_map_registration)
     catkin_add_gtest(test_${name} test/core/test_${name}.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     target_link_libraries(test_${name} trinocular_nbv_core GTest::gtest_main)
   endforeach()

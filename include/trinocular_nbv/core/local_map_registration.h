@@ -1,0 +1,118 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "trinocular_nbv/core/world.h"
+
+namespace trinocular_nbv
+{
+
+/**
+ * @brief Parameters of LocalMapRegistration: MRPT ICP, the point-to-line refinement and the acceptance
+ * thresholds. Defaults suit 5 cm-voxelized indoor obstacle maps of a few thousand points.
+ */
+struct LocalMapRegistrationConfig
+{
+  /// @name MRPT ICP (mrpt::slam::CICP::TConfigParams, classic point-to-point algorithm)
+  /// @{
+  int icp_max_iterations = 200;             ///< iteration cap of the ICP (all threshold stages together)
+  double icp_threshold_dist_start_m = 1.0;  ///< initial correspondence distance (sets the convergence basin) [m]
+  double icp_threshold_dist_end_m = 0.05;   ///< ICP stops once the shrinking distance falls below this [m]
+  double icp_threshold_ang_rad = 0.05;      ///< extra correspondence distance per metre of range [rad]
+  double icp_alfa = 0.5;                    ///< factor that shrinks the thresholds at each convergence (0, 1)
+  int icp_decimation = 2;                   ///< use every n-th local point for correspondences (>= 1)
+  /// @}
+
+  /// @name Point-to-line refinement, information matrix and covariance
+  /// @{
+  double match_distance_m = 0.1;   ///< local point matches the nearest global point within this distance [m]
+  int normal_neighbours = 8;       ///< global neighbours of the PCA normal of a global point (>= 3)
+  int refinement_iterations = 10;  ///< Gauss-Newton point-to-line steps after ICP (0 = off)
+  double min_residual_sigma_m = 0.005;  ///< floor of the residual sigma that scales the covariance [m]
+  /// standard deviation given to a direction the geometry does not constrain (smallest eigenvalue
+  /// below min_information_eigenvalue) [m; for yaw: m of arc at the RMS radius of the matched points]
+  double unconstrained_sigma_m = 10.0;
+  /// @}
+
+  /// @name Acceptance thresholds: a registration failing any is rejected
+  /// @{
+  double min_goodness = 0.6;   ///< least fraction of local points with a global correspondence (MRPT goodness) [0, 1]
+  int min_matched_points = 50;  ///< least local points matched within match_distance_m
+  double max_correction_m = 0.5;  ///< largest translation from the odometry guess [m]; a 1 m kidnap is refused
+  double max_correction_rad = 0.2618;  ///< largest rotation from the odometry guess [rad] (15 deg); 30 deg is refused
+  /**
+   * Least smallest eigenvalue of the normalised information matrix (see RegistrationResult::
+   * information_eigenvalues): ~ the fraction of matched points that constrain the weakest direction.
+   * One straight wall gives ~1e-3 along the wall; an L with a 10 % side gives ~0.1. The paper's
+   * "at least two features".
+   */
+  double min_information_eigenvalue = 0.02;
+  /// @}
+
+  /// @brief Empty when valid, else the reason.
+  std::string validate() const;
+};
+
+/// @brief Outcome and quality report of one registration.
+struct RegistrationResult
+{
+  bool accepted = false;   ///< true when every threshold is met; else keep odometry, do not insert the local map
+  std::string reason;      ///< empty when accepted, else why it was rejected
+  Pose2D pose_map;         ///< registered pose of the local frame in the map frame, also when rejected (the guess when ICP did not run); use only when accepted
+  /// covariance of pose_map over (x [m], y [m], yaw [rad]): residual variance (floored at
+  /// min_residual_sigma_m^2) times the inverse point-to-line information matrix; a direction that is not
+  /// constrained gets unconstrained_sigma_m instead. MRPT's own ICP covariance is not used: it comes from
+  /// point-to-point matching, which hides sliding along a wall.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+  double goodness = 0.0;   ///< MRPT ICP goodness: fraction of (decimated) local points with a correspondence, clamped to [0, 1]
+  int matched_points = 0;  ///< local points matched within match_distance_m after registration
+  /**
+   * Eigenvalues (ascending) of the point-to-line information matrix divided by matched_points, with
+   * yaw scaled by the RMS radius of the matched points about their centroid, so all three are
+   * dimensionless in [0, 1]: 1 = every matched point constrains that direction, 0 = none does.
+   */
+  Eigen::Vector3d information_eigenvalues = Eigen::Vector3d::Zero();
+  Eigen::Vector3d weakest_direction = Eigen::Vector3d::Zero();  ///< eigenvector of the smallest eigenvalue (x, y, scaled yaw)
+  bool constrains_all_dof = false;  ///< smallest eigenvalue >= min_information_eigenvalue
+  double correction_m = 0.0;    ///< translation of pose_map from the guess [m]
+  double correction_rad = 0.0;  ///< |rotation| of pose_map from the guess [rad]
+  double rms_residual_m = 0.0;  ///< RMS point-to-line residual of the matched points [m]
+  int iterations = 0;           ///< ICP iterations
+};
+
+/**
+ * @brief Registers a local obstacle map against the global one with MRPT ICP, starting from odometry.
+ *
+ * Steps: drop non-finite points; MRPT classic ICP (point-to-point, shrinking thresholds, which gives
+ * the convergence basin); a few Gauss-Newton point-to-line steps with global normals from PCA of
+ * neighbours (removes the along-wall bias of point-to-point matching between differently sampled
+ * walls); the point-to-line information matrix, which shows sliding (a corridor, one long wall) as a
+ * near-zero eigenvalue, which point-to-point Jacobians would hide; acceptance tests.
+ * Immutable after construction: registerLocalMap() is thread-safe.
+ */
+class LocalMapRegistration
+{
+public:
+  /// @throws std::invalid_argument when the config is invalid
+  explicit LocalMapRegistration(const LocalMapRegistrationConfig& config);
+
+  /**
+   * @param[in] points_map obstacle points of the global map, map frame [m]
+   * @param[in] points_local obstacle points of the local map, local frame (robot odom pose at capture) [m]
+   * @param[in] guess_map_local pose of the local frame in the map frame from odometry
+   * @return the registration and its quality report; never throws on bad data (it is rejected with a reason)
+   */
+  RegistrationResult registerLocalMap(const std::vector<Eigen::Vector2d>& points_map,
+                                      const std::vector<Eigen::Vector2d>& points_local,
+                                      const Pose2D& guess_map_local) const;
+
+  const LocalMapRegistrationConfig& config() const { return config_; }
+
+private:
+  LocalMapRegistrationConfig config_;
+};
+
+}  // namespace trinocular_nbv
