@@ -48,7 +48,8 @@ add_library(trinocular_nbv_core
   src/core/stripe_triangulator.cpp
   src/core/cloud_filter.cpp
   src/core/occupancy_mapper.cpp
-  src/core/local_map_registration.cpp)
+  src/core/local_map_registration.cpp
+  src/core/diff_drive_base.cpp)
 target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp mrpt::maps mrpt::slam)
 
 # ROS adapters: message conversions and parameter loaders.
@@ -90,7 +91,7 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(test/ros USE_TEST_DEPENDENCIES)
 
   foreach(name world world_raycaster pan_tilt_head trinocular_simulator stripe_detector
-               stripe_triangulator cloud_filter occupancy_mapper local_map_registration)
+               stripe_triangulator cloud_filter occupancy_mapper local_map_registration diff_drive_base)
     catkin_add_gtest(test_${name} test/core/test_${name}.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     target_link_libraries(test_${name} trinocular_nbv_core GTest::gtest_main)
   endforeach()
