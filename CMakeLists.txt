@@ -24,6 +24,7 @@ find_package(PCL REQUIRED COMPONENTS common filters)
 find_package(yaml-cpp REQUIRED)
 find_package(mrpt-maps REQUIRED)
 find_package(mrpt-slam REQUIRED)
+find_package(octomap REQUIRED)
 
 add_message_files(FILES ProjectorInfo.msg)
 generate_messages(DEPENDENCIES std_msgs)
@@ -35,7 +36,7 @@ catkin_package(
   DEPENDS EIGEN3 OpenCV PCL)
 
 include_directories(include ${catkin_INCLUDE_DIRS})
-include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
 
 # Core: the algorithms, no ROS.
 add_library(trinocular_nbv_core
@@ -49,8 +50,10 @@ add_library(trinocular_nbv_core
   src/core/cloud_filter.cpp
   src/core/occupancy_mapper.cpp
   src/core/local_map_registration.cpp
+  src/core/voxel_mapper.cpp
   src/core/diff_drive_base.cpp)
-target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp mrpt::maps mrpt::slam)
+target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp mrpt::maps mrpt::slam
+  ${OCTOMAP_LIBRARIES})
 
 # ROS adapters: message conversions and parameter loaders.
 add_library(trinocular_nbv_ros
@@ -91,7 +94,7 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(test/ros USE_TEST_DEPENDENCIES)
 
   foreach(name world world_raycaster pan_tilt_head trinocular_simulator stripe_detector
-               stripe_triangulator cloud_filter occupancy_mapper local_map_registration diff_drive_base)
+               stripe_triangulator cloud_filter occupancy_mapper local_map_registration voxel_mapper diff_drive_base)
     catkin_add_gtest(test_${name} test/core/test_${name}.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     target_link_libraries(test_${name} trinocular_nbv_core GTest::gtest_main)
   endforeach()

@@ -31,6 +31,7 @@
   <depend>libopencv-dev</depend>
   <depend>yaml-cpp</depend>
   <depend>mrpt2</depend>
+  <depend>octomap</depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>
