@@ -48,6 +48,7 @@ add_library(trinocular_nbv_core
   src/core/stripe_detector.cpp
   src/core/stripe_triangulator.cpp
   src/core/cloud_filter.cpp
+  src/core/map_files.cpp
   src/core/occupancy_mapper.cpp
   src/core/local_map_registration.cpp
   src/core/voxel_mapper.cpp

@@ -1,4 +1,5 @@
 #include "trinocular_nbv/core/occupancy_mapper.h"
+#include "trinocular_nbv/core/map_files.h"
 
 #include <algorithm>
 #include <cctype>
@@ -11,9 +12,6 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <mrpt/maps/COccupancyGridMap2D.h>
 #include <yaml-cpp/yaml.h>
@@ -234,54 +232,6 @@ void rasterizeFrame(const FrameRays& frame, const OccupancyMapperConfig& config,
       marks->fillTriangle(o, o + (a.end - o) * (r / range_a), o + (b.end - o) * (r / range_b));
     }
   }
-}
-
-bool writeFileAtomically(const std::string& path, const std::string& contents, std::string* error)
-{
-  std::string tmpl = path + ".tmpXXXXXX";
-  std::vector<char> name(tmpl.begin(), tmpl.end());
-  name.push_back('\0');
-  const int fd = ::mkstemp(name.data());
-  if (fd < 0)
-  {
-    if (error)
-      *error = "cannot create a temporary file for " + path + ": " + std::strerror(errno);
-    return false;
-  }
-  const std::string tmp_path(name.data());
-  std::size_t written = 0;
-  while (written < contents.size())
-  {
-    const ssize_t n = ::write(fd, contents.data() + written, contents.size() - written);
-    if (n < 0 && errno == EINTR)
-      continue;
-    if (n <= 0)
-    {
-      if (error)
-        *error = "cannot write " + tmp_path + ": " + std::strerror(errno);
-      ::close(fd);
-      ::unlink(tmp_path.c_str());
-      return false;
-    }
-    written += static_cast<std::size_t>(n);
-  }
-  // mkstemp creates 0600; a map is an ordinary file.
-  ::fchmod(fd, 0644);
-  if (::fsync(fd) != 0 || ::close(fd) != 0)
-  {
-    if (error)
-      *error = "cannot flush " + tmp_path + ": " + std::strerror(errno);
-    ::unlink(tmp_path.c_str());
-    return false;
-  }
-  if (::rename(tmp_path.c_str(), path.c_str()) != 0)
-  {
-    if (error)
-      *error = "cannot rename " + tmp_path + " to " + path + ": " + std::strerror(errno);
-    ::unlink(tmp_path.c_str());
-    return false;
-  }
-  return true;
 }
 
 void setError(std::string* error, const std::string& text)
@@ -559,20 +509,6 @@ void OccupancyMapper::toOccupancyValues(std::vector<int8_t>* values) const
       (*values)[static_cast<std::size_t>(iy) * width() + ix] =
           s == CellState::kUnseen ? int8_t(-1) : (s == CellState::kEmpty ? int8_t(0) : int8_t(100));
     }
-}
-
-bool isSafeMapBasename(const std::string& basename)
-{
-  if (basename.empty() || basename.back() == '/' || basename.find("..") != std::string::npos)
-    return false;
-  for (const char c : basename)
-  {
-    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-                    c == '.' || c == '/' || c == '-';
-    if (!ok)
-      return false;
-  }
-  return true;
 }
 
 bool OccupancyMapper::save(const std::string& basename, std::string* error) const

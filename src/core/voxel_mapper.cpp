@@ -1,8 +1,5 @@
 #include "trinocular_nbv/core/voxel_mapper.h"
-
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
+#include "trinocular_nbv/core/map_files.h"
 
 #include <cerrno>
 #include <cmath>
@@ -37,53 +34,6 @@ bool finite3(const Eigen::Vector3d& p)
 bool endsWith(const std::string& s, const std::string& suffix)
 {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-/// Writes contents to a temporary file next to path, flushes it and renames it over path.
-bool writeFileAtomically(const std::string& path, const std::string& contents, std::string* error)
-{
-  std::string tmpl = path + ".tmpXXXXXX";
-  std::vector<char> name(tmpl.begin(), tmpl.end());
-  name.push_back('\0');
-  const int fd = ::mkstemp(name.data());
-  if (fd < 0)
-  {
-    setError(error, "cannot create a temporary file for " + path + ": " + std::strerror(errno));
-    return false;
-  }
-  const std::string tmp_path(name.data());
-  const auto fail = [&](const std::string& what) {
-    setError(error, what + " " + tmp_path + ": " + std::strerror(errno));
-    ::close(fd);
-    ::unlink(tmp_path.c_str());
-    return false;
-  };
-  std::size_t written = 0;
-  while (written < contents.size())
-  {
-    const ssize_t n = ::write(fd, contents.data() + written, contents.size() - written);
-    if (n < 0 && errno == EINTR)
-      continue;
-    if (n <= 0)
-      return fail("cannot write");
-    written += static_cast<std::size_t>(n);
-  }
-  // mkstemp creates 0600; a map is an ordinary file.
-  if (::fchmod(fd, 0644) != 0 || ::fsync(fd) != 0)
-    return fail("cannot flush");
-  if (::close(fd) != 0)
-  {
-    setError(error, "cannot close " + tmp_path + ": " + std::strerror(errno));
-    ::unlink(tmp_path.c_str());
-    return false;
-  }
-  if (::rename(tmp_path.c_str(), path.c_str()) != 0)
-  {
-    setError(error, "cannot rename " + tmp_path + " to " + path + ": " + std::strerror(errno));
-    ::unlink(tmp_path.c_str());
-    return false;
-  }
-  return true;
 }
 
 }  // namespace

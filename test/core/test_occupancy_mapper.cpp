@@ -1,3 +1,4 @@
+#include "trinocular_nbv/core/map_files.h"
 #include "trinocular_nbv/core/occupancy_mapper.h"
 
 #include <cmath>

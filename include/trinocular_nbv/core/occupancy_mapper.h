@@ -184,7 +184,4 @@ private:
   double offset_y_m_ = 0.0;
 };
 
-/// @brief True when basename holds only [A-Za-z0-9_./-], is not empty, has no ".." and no trailing '/'.
-bool isSafeMapBasename(const std::string& basename);
-
 }  // namespace trinocular_nbv
