@@ -180,6 +180,23 @@ void BM_StereoBM(benchmark::State& state)
   state.counters["valid_disparities"] = cv::countNonZero(disparity >= static_cast<float>(min_disparity));
 }
 
+/// The simulator rendering both cameras of the bench scene (ray casting, shading, stripes, noise).
+void BM_RenderPair(benchmark::State& state)
+{
+  const auto world = std::make_shared<const World>(parseWorld(kWorldYaml));
+  TrinocularSensorConfig config;
+  config.width_px = static_cast<int>(state.range(0));
+  config.height_px = static_cast<int>(state.range(1));
+  TrinocularSimulator simulator(world, config, HeadKinematics::defaults(), 1);
+  cv::Mat left, right;
+  for (auto _ : state)
+  {
+    simulator.render(world->start, 0.0, 0.0, &left, &right);
+    benchmark::DoNotOptimize(left.data);
+  }
+  setPairRate(state);
+}
+
 /// The pair's triangulated cloud as the filter receives it, and the optical-to-base_link transform.
 pcl::PointCloud<StripePointXYZ> pairCloud(const SensingData& data)
 {
@@ -277,6 +294,7 @@ BENCHMARK(BM_Triangulate)->Apply(resolutions);
 BENCHMARK(BM_StereoBM)->Apply(resolutions);
 BENCHMARK(BM_PlainRead)->Apply(resolutions);
 BENCHMARK(BM_CloudFilter)->Apply(resolutions);
+BENCHMARK(BM_RenderPair)->Apply(resolutions);
 BENCHMARK(BM_StatisticalOutliersOnFullCloud)->Apply(resolutions);
 
 /// The console output, plus the real time per iteration of every run for the summary.
