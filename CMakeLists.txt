@@ -15,7 +15,8 @@ endif()
 # One list for find_package and catkin_package.
 set(CATKIN_DEPS
   roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs rosgraph_msgs
-  message_filters tf2 tf2_ros tf2_eigen diagnostic_updater urdf)
+  message_filters tf2 tf2_ros tf2_eigen diagnostic_updater urdf nav_msgs map_msgs visualization_msgs
+  actionlib actionlib_msgs std_srvs)
 
 find_package(catkin REQUIRED COMPONENTS ${CATKIN_DEPS} message_generation)
 find_package(Eigen3 REQUIRED)
@@ -26,8 +27,10 @@ find_package(mrpt-maps REQUIRED)
 find_package(mrpt-slam REQUIRED)
 find_package(octomap REQUIRED)
 
-add_message_files(FILES ProjectorInfo.msg)
-generate_messages(DEPENDENCIES std_msgs)
+add_message_files(FILES ProjectorInfo.msg LocalMap.msg RegistrationReport.msg)
+add_service_files(FILES SaveMap.srv)
+add_action_files(FILES AcquireView.action)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs actionlib_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -49,10 +52,13 @@ add_library(trinocular_nbv_core
   src/core/stripe_triangulator.cpp
   src/core/cloud_filter.cpp
   src/core/map_files.cpp
+  src/core/local_map.cpp
   src/core/occupancy_mapper.cpp
   src/core/local_map_registration.cpp
+  src/core/localizer.cpp
   src/core/voxel_mapper.cpp
-  src/core/diff_drive_base.cpp)
+  src/core/diff_drive_base.cpp
+  src/core/view_sweep.cpp)
 target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp mrpt::maps mrpt::slam
   ${OCTOMAP_LIBRARIES})
 
@@ -60,18 +66,25 @@ target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-c
 add_library(trinocular_nbv_ros
   src/ros/conversions.cpp
   src/ros/config_loaders.cpp
+  src/ros/map_conversions.cpp
   src/ros/input_health.cpp)
 target_link_libraries(trinocular_nbv_ros trinocular_nbv_core ${catkin_LIBRARIES})
 add_dependencies(trinocular_nbv_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
 
-# Nodelet plugins (the only library named in nodelet_plugins.xml).
+# Nodelet plugins, one library per part of the pipeline (each named in nodelet_plugins.xml).
 add_library(trinocular_nbv_nodelets
   src/nodelets/simulator_nodelet.cpp
   src/nodelets/stripe_triangulation_nodelet.cpp
   src/nodelets/cloud_filter_nodelet.cpp)
 target_link_libraries(trinocular_nbv_nodelets trinocular_nbv_ros ${catkin_LIBRARIES})
+set(NODELET_LIBRARIES trinocular_nbv_nodelets)
+foreach(part view_acquisition localization mapping)
+  add_library(trinocular_nbv_${part} src/nodelets/${part}_nodelet.cpp)
+  target_link_libraries(trinocular_nbv_${part} trinocular_nbv_ros ${catkin_LIBRARIES})
+  list(APPEND NODELET_LIBRARIES trinocular_nbv_${part})
+endforeach()
 
-install(TARGETS trinocular_nbv_core trinocular_nbv_ros trinocular_nbv_nodelets
+install(TARGETS trinocular_nbv_core trinocular_nbv_ros ${NODELET_LIBRARIES}
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -85,6 +98,8 @@ find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(sensing_bench bench/sensing_bench.cpp)
   target_link_libraries(sensing_bench trinocular_nbv_core benchmark::benchmark)
+  add_executable(mapping_bench bench/mapping_bench.cpp)
+  target_link_libraries(mapping_bench trinocular_nbv_core benchmark::benchmark)
 endif()
 
 if(CATKIN_ENABLE_TESTING)
@@ -95,19 +110,24 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(test/ros USE_TEST_DEPENDENCIES)
 
   foreach(name world world_raycaster pan_tilt_head trinocular_simulator stripe_detector
-               stripe_triangulator cloud_filter occupancy_mapper local_map_registration voxel_mapper diff_drive_base)
+               stripe_triangulator cloud_filter occupancy_mapper local_map_registration voxel_mapper diff_drive_base
+               local_map view_sweep localizer)
     catkin_add_gtest(test_${name} test/core/test_${name}.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     target_link_libraries(test_${name} trinocular_nbv_core GTest::gtest_main)
   endforeach()
   catkin_add_gtest(test_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_conversions trinocular_nbv_ros GTest::gtest_main)
+  catkin_add_gtest(test_map_conversions test/ros/test_map_conversions.cpp)
+  target_link_libraries(test_map_conversions trinocular_nbv_ros GTest::gtest_main)
 
   # A test-only nodelet that reports the address of every message it receives (zero-copy check).
   add_library(trinocular_nbv_test_nodelets test/ros/zero_copy_probe.cpp)
   target_link_libraries(trinocular_nbv_test_nodelets ${catkin_LIBRARIES})
   add_dependencies(trinocular_nbv_test_nodelets ${catkin_EXPORTED_TARGETS})
 
-  foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz)
+  foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz
+          view_acquisition bad_input_acquisition mapping bad_input_mapping sim_base localization
+          bad_input_localization rejection_kidnap rejection_featureless)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

@@ -1,3 +1,4 @@
+<class_libraries>
 <library path="lib/libtrinocular_nbv_nodelets">
   <class name="trinocular_nbv/simulator" type="trinocular_nbv::SimulatorNodelet" base_class_type="nodelet::Nodelet">
     <description>
@@ -20,3 +21,30 @@
     </description>
   </class>
 </library>
+<library path="lib/libtrinocular_nbv_view_acquisition">
+  <class name="trinocular_nbv/view_acquisition" type="trinocular_nbv::ViewAcquisitionNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>
+      The AcquireView action: at a standstill, sweeps the head through pan angles (Float64 joint commands,
+      joint_states), collects a filtered cloud at each with its tf and publishes one LocalMap in the odom frame.
+    </description>
+  </class>
+</library>
+<library path="lib/libtrinocular_nbv_localization">
+  <class name="trinocular_nbv/localization" type="trinocular_nbv::LocalizationNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>
+      Registers each LocalMap against the global map (nav_msgs/OccupancyGrid) with MRPT ICP from odometry;
+      publishes map -> odom, the pose with covariance and a RegistrationReport; rejects untrusted registrations.
+    </description>
+  </class>
+</library>
+<library path="lib/libtrinocular_nbv_mapping">
+  <class name="trinocular_nbv/mapping" type="trinocular_nbv::MappingNodelet" base_class_type="nodelet::Nodelet">
+    <description>
+      Inserts every accepted LocalMap into an MRPT occupancy grid (unseen / empty / occupied) and an OctoMap;
+      publishes map, map_metadata, map_updates, the occlusion boundary and the voxels; static_map, save and reset.
+    </description>
+  </class>
+</library>
+</class_libraries>

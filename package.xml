@@ -26,6 +26,12 @@
   <depend>tf2_eigen</depend>
   <depend>diagnostic_updater</depend>
   <depend>urdf</depend>
+  <depend>nav_msgs</depend>
+  <depend>map_msgs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>actionlib</depend>
+  <depend>actionlib_msgs</depend>
+  <depend>std_srvs</depend>
   <depend>eigen</depend>
   <depend>libpcl-all-dev</depend>
   <depend>libopencv-dev</depend>

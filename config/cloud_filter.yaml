@@ -11,9 +11,10 @@ max_points: 2000000
 # Subscribe to trinocular/points only while trinocular/points_filtered has subscribers. Default true.
 lazy: true
 
-# Height band in the target frame: keep min_height_m <= z <= max_height_m [m]. Defaults on, 0.05, 2.0.
+# Height band in the target frame: keep min_height_m <= z <= max_height_m [m]. The floor is kept: the
+# mappers take free space from it. Defaults on, -0.1, 2.0.
 height_band_enabled: true
-min_height_m: 0.05
+min_height_m: -0.1
 max_height_m: 2.0
 # Voxel grid: points of each voxel are replaced by their centroid [m]. Defaults on, 0.02.
 voxel_enabled: true

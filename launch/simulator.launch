@@ -1,4 +1,4 @@
-<!-- The simulator nodelet in an existing manager. -->
+<!-- The simulator nodelet in an existing manager: world, moving base with noisy odometry, head and sensor. -->
 <launch>
   <arg name="manager"/>
   <arg name="world" default="$(find trinocular_nbv)/worlds/office.yaml"/>
@@ -6,6 +6,10 @@
   <arg name="publish_clock" default="false"/>
   <arg name="real_time_factor" default="1.0"/>
   <arg name="seed" default="1"/>
+  <!-- Seed of the odometry noise. -->
+  <arg name="odom_seed" default="1"/>
+  <!-- Publish the world's start on initialpose (false when an operator gives the initial pose). -->
+  <arg name="publish_initial_pose" default="true"/>
 
   <node pkg="nodelet" type="nodelet" name="simulator" args="load trinocular_nbv/simulator $(arg manager)" output="screen">
     <rosparam file="$(arg config)" command="load"/>
@@ -13,5 +17,7 @@
     <param name="publish_clock" value="$(arg publish_clock)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="odom_seed" value="$(arg odom_seed)"/>
+    <param name="publish_initial_pose" value="$(arg publish_initial_pose)"/>
   </node>
 </launch>

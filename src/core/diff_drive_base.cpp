@@ -117,7 +117,34 @@ DiffDriveBase::DiffDriveBase(std::shared_ptr<const World> world, const DiffDrive
   if (!std::isfinite(start.x_m) || !std::isfinite(start.y_m) || !std::isfinite(start.yaw_rad))
     throw std::invalid_argument("diff drive base: start pose must be finite");
   true_pose_.yaw_rad = wrapAngle(start.yaw_rad);
+  true_reference_ = true_pose_;
   solids_ = world_->solids();
+}
+
+void DiffDriveBase::teleport(const Pose2D& true_pose)
+{
+  if (!std::isfinite(true_pose.x_m) || !std::isfinite(true_pose.y_m) || !std::isfinite(true_pose.yaw_rad))
+    throw std::invalid_argument("diff drive base: teleport needs a finite pose");
+  true_pose_ = true_pose;
+  true_pose_.yaw_rad = wrapAngle(true_pose.yaw_rad);
+  v_m_s_ = w_rad_s_ = 0.0;
+  v_goal_m_s_ = w_goal_rad_s_ = 0.0;
+  contact_solid_ = -1;
+  contact_reason_.clear();
+  true_reference_ = true_pose_;
+  odom_reference_ = odom_pose_;
+}
+
+Pose2D DiffDriveBase::odometryDrift() const
+{
+  const auto relative = [](const Pose2D& origin, const Pose2D& pose) {
+    const double c = std::cos(origin.yaw_rad), s = std::sin(origin.yaw_rad);
+    const double dx = pose.x_m - origin.x_m, dy = pose.y_m - origin.y_m;
+    return Pose2D{ c * dx + s * dy, -s * dx + c * dy, pose.yaw_rad - origin.yaw_rad };
+  };
+  const Pose2D odom = relative(odom_reference_, odom_pose_);
+  const Pose2D truth = relative(true_reference_, true_pose_);
+  return Pose2D{ odom.x_m - truth.x_m, odom.y_m - truth.y_m, wrapAngle(odom.yaw_rad - truth.yaw_rad) };
 }
 
 bool DiffDriveBase::command(double v_m_s, double w_rad_s, double now_s)
@@ -129,6 +156,18 @@ bool DiffDriveBase::command(double v_m_s, double w_rad_s, double now_s)
   last_command_s_ = now_s;
   has_command_ = true;
   return v_goal_m_s_ == v_m_s && w_goal_rad_s_ == w_rad_s;
+}
+
+Eigen::Matrix3d DiffDriveBase::odometryCovariance() const
+{
+  const double d = distance_m_;
+  const DiffDriveBaseConfig& c = config_;
+  const double along = std::pow(c.odom_scale_error * d, 2) + std::pow(c.odom_distance_noise, 2) * d;
+  const double across = std::pow(0.5 * c.odom_heading_bias_rad_per_m * d * d, 2) +
+                        std::pow(c.odom_heading_noise_rad_per_sqrt_m, 2) * d * d * d / 3.0;
+  const double heading = std::pow(c.odom_heading_bias_rad_per_m * d, 2) +
+                         std::pow(c.odom_heading_noise_rad_per_sqrt_m, 2) * d;
+  return Eigen::Vector3d(along + across, along + across, heading).asDiagonal();
 }
 
 double DiffDriveBase::clearance() const

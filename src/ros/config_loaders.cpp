@@ -125,6 +125,95 @@ CloudFilterConfig loadCloudFilterConfig(const ros::NodeHandle& pnh)
   return c;
 }
 
+DiffDriveBaseConfig loadDiffDriveBaseConfig(const ros::NodeHandle& pnh)
+{
+  DiffDriveBaseConfig c;
+  load(pnh, "max_linear_speed_m_s", &c.max_linear_speed_m_s);
+  load(pnh, "max_angular_speed_rad_s", &c.max_angular_speed_rad_s);
+  load(pnh, "max_linear_accel_m_s2", &c.max_linear_accel_m_s2);
+  load(pnh, "max_angular_accel_rad_s2", &c.max_angular_accel_rad_s2);
+  load(pnh, "robot_radius_m", &c.robot_radius_m);
+  load(pnh, "command_timeout_s", &c.command_timeout_s);
+  load(pnh, "odom_scale_error", &c.odom_scale_error);
+  load(pnh, "odom_distance_noise", &c.odom_distance_noise);
+  load(pnh, "odom_heading_bias_rad_per_m", &c.odom_heading_bias_rad_per_m);
+  load(pnh, "odom_heading_noise_rad_per_sqrt_m", &c.odom_heading_noise_rad_per_sqrt_m);
+  // XmlRpc has no unsigned 64-bit integers.
+  int seed = static_cast<int>(c.seed);
+  load(pnh, "odom_seed", &seed);
+  require(seed >= 0, "odom_seed", "must be zero or positive, got " + std::to_string(seed));
+  c.seed = static_cast<std::uint64_t>(seed);
+  const std::string error = c.validate();
+  if (!error.empty())
+    throw std::invalid_argument("~" + error);
+  return c;
+}
+
+OccupancyMapperConfig loadOccupancyMapperConfig(const ros::NodeHandle& pnh)
+{
+  OccupancyMapperConfig c;
+  load(pnh, "resolution_m", &c.resolution_m);
+  load(pnh, "initial_half_extent_m", &c.initial_half_extent_m);
+  load(pnh, "max_half_extent_m", &c.max_half_extent_m);
+  load(pnh, "min_obstacle_height_m", &c.min_obstacle_height_m);
+  load(pnh, "max_obstacle_height_m", &c.max_obstacle_height_m);
+  load(pnh, "max_range_m", &c.max_range_m);
+  load(pnh, "ray_width_rad", &c.ray_width_rad);
+  load(pnh, "max_ray_gap_rad", &c.max_ray_gap_rad);
+  load(pnh, "join_gap_m", &c.join_gap_m);
+  load(pnh, "min_join_angle_rad", &c.min_join_angle_rad);
+  load(pnh, "hit_probability", &c.hit_probability);
+  load(pnh, "miss_probability", &c.miss_probability);
+  load(pnh, "occupied_threshold", &c.occupied_threshold);
+  load(pnh, "free_threshold", &c.free_threshold);
+  const std::string error = c.validate();
+  if (!error.empty())
+    throw std::invalid_argument(pnh.getNamespace() + ": " + error);
+  return c;
+}
+
+VoxelMapperConfig loadVoxelMapperConfig(const ros::NodeHandle& pnh)
+{
+  VoxelMapperConfig c;
+  load(pnh, "resolution_m", &c.resolution_m);
+  load(pnh, "max_range_m", &c.max_range_m);
+  load(pnh, "probability_hit", &c.probability_hit);
+  load(pnh, "probability_miss", &c.probability_miss);
+  load(pnh, "clamping_min_probability", &c.clamping_min_probability);
+  load(pnh, "clamping_max_probability", &c.clamping_max_probability);
+  load(pnh, "occupancy_threshold", &c.occupancy_threshold);
+  load(pnh, "max_coordinate_m", &c.max_coordinate_m);
+  const std::string error = c.validate();
+  if (!error.empty())
+    throw std::invalid_argument(pnh.getNamespace() + ": " + error);
+  return c;
+}
+
+LocalMapRegistrationConfig loadLocalMapRegistrationConfig(const ros::NodeHandle& pnh)
+{
+  LocalMapRegistrationConfig c;
+  load(pnh, "icp_max_iterations", &c.icp_max_iterations);
+  load(pnh, "icp_threshold_dist_start_m", &c.icp_threshold_dist_start_m);
+  load(pnh, "icp_threshold_dist_end_m", &c.icp_threshold_dist_end_m);
+  load(pnh, "icp_threshold_ang_rad", &c.icp_threshold_ang_rad);
+  load(pnh, "icp_alfa", &c.icp_alfa);
+  load(pnh, "icp_decimation", &c.icp_decimation);
+  load(pnh, "match_distance_m", &c.match_distance_m);
+  load(pnh, "normal_neighbours", &c.normal_neighbours);
+  load(pnh, "refinement_iterations", &c.refinement_iterations);
+  load(pnh, "min_residual_sigma_m", &c.min_residual_sigma_m);
+  load(pnh, "unconstrained_sigma_m", &c.unconstrained_sigma_m);
+  load(pnh, "min_goodness", &c.min_goodness);
+  load(pnh, "min_matched_points", &c.min_matched_points);
+  load(pnh, "max_correction_m", &c.max_correction_m);
+  load(pnh, "max_correction_rad", &c.max_correction_rad);
+  load(pnh, "min_information_eigenvalue", &c.min_information_eigenvalue);
+  const std::string error = c.validate();
+  if (!error.empty())
+    throw std::invalid_argument(pnh.getNamespace() + ": " + error);
+  return c;
+}
+
 namespace
 {
 Eigen::Isometry3d toEigen(const urdf::Pose& pose)

@@ -370,4 +370,135 @@ void toGrey(const sensor_msgs::Image& image, cv::Mat* grey)
     *grey = view;
 }
 
+void toMsg(const std::vector<MapFrame>& frames_local, LocalMap* msg)
+{
+  std::size_t total = 0;
+  for (const MapFrame& frame : frames_local)
+    total += frame.points_map.size();
+  sensor_msgs::PointCloud2& cloud = msg->cloud;
+  cloud.height = 1;
+  cloud.width = static_cast<std::uint32_t>(total);
+  cloud.fields.resize(3);
+  const char* names[] = {"x", "y", "z"};
+  for (std::size_t i = 0; i < 3; ++i)
+  {
+    cloud.fields[i].name = names[i];
+    cloud.fields[i].offset = static_cast<std::uint32_t>(4 * i);
+    cloud.fields[i].datatype = sensor_msgs::PointField::FLOAT32;
+    cloud.fields[i].count = 1;
+  }
+  cloud.is_bigendian = false;
+  cloud.point_step = 12;
+  cloud.row_step = cloud.point_step * cloud.width;
+  cloud.is_dense = true;
+  cloud.data.resize(static_cast<std::size_t>(cloud.row_step));
+  msg->view_offsets.clear();
+  msg->view_origins.clear();
+  std::uint8_t* out = cloud.data.data();
+  std::uint32_t offset = 0;
+  for (const MapFrame& frame : frames_local)
+  {
+    msg->view_offsets.push_back(offset);
+    geometry_msgs::Point origin;
+    origin.x = frame.sensor_origin_map.x();
+    origin.y = frame.sensor_origin_map.y();
+    origin.z = frame.sensor_origin_map.z();
+    msg->view_origins.push_back(origin);
+    for (const Eigen::Vector3f& p : frame.points_map)
+    {
+      std::memcpy(out, p.data(), 12);
+      out += 12;
+      if (!p.allFinite())
+        cloud.is_dense = false;
+    }
+    offset += static_cast<std::uint32_t>(frame.points_map.size());
+  }
+}
+
+std::string validateLocalMap(const LocalMap& msg, std::size_t max_points)
+{
+  const std::string cloud_error = validateCloud(msg.cloud, max_points);
+  if (!cloud_error.empty())
+    return "cloud: " + cloud_error;
+  if (msg.view_offsets.size() != msg.view_origins.size())
+    return std::to_string(msg.view_offsets.size()) + " view offsets but " + std::to_string(msg.view_origins.size()) +
+           " view origins";
+  const std::uint64_t points = static_cast<std::uint64_t>(msg.cloud.width) * msg.cloud.height;
+  if (msg.view_offsets.empty() && points > 0)
+    return "points without views";
+  for (std::size_t i = 0; i < msg.view_offsets.size(); ++i)
+  {
+    if (msg.view_offsets[i] > points || (i > 0 && msg.view_offsets[i] < msg.view_offsets[i - 1]))
+      return "view offset " + std::to_string(i) + " is decreasing or beyond the cloud";
+    const geometry_msgs::Point& o = msg.view_origins[i];
+    if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.z))
+      return "view origin " + std::to_string(i) + " is not finite";
+  }
+  if (!msg.view_offsets.empty() && msg.view_offsets.front() != 0)
+    return "the first view does not start at point 0";
+  const geometry_msgs::Pose& pose = msg.pose;
+  const double values[] = {pose.position.x, pose.position.y, pose.position.z, pose.orientation.x,
+                           pose.orientation.y, pose.orientation.z, pose.orientation.w};
+  if (!allFinite(values, 7))
+    return "pose is not finite";
+  const double norm = std::sqrt(pose.orientation.x * pose.orientation.x + pose.orientation.y * pose.orientation.y +
+                                pose.orientation.z * pose.orientation.z + pose.orientation.w * pose.orientation.w);
+  if (std::abs(norm - 1.0) > 1e-3)
+    return "pose orientation is not a unit quaternion (norm " + std::to_string(norm) + ")";
+  return "";
+}
+
+void fromMsg(const LocalMap& msg, std::vector<MapFrame>* frames_local, std::size_t* non_finite)
+{
+  const sensor_msgs::PointCloud2& cloud = msg.cloud;
+  const std::uint32_t x_offset = findField(cloud, "x")->offset;
+  const std::uint32_t y_offset = findField(cloud, "y")->offset;
+  const std::uint32_t z_offset = findField(cloud, "z")->offset;
+  const std::size_t points = static_cast<std::size_t>(cloud.width) * cloud.height;
+  const auto read = [&](std::size_t index, std::uint32_t field_offset) {
+    const std::size_t row = index / cloud.width, column = index % cloud.width;
+    float value;
+    std::memcpy(&value, &cloud.data[row * cloud.row_step + column * cloud.point_step + field_offset], 4);
+    return value;
+  };
+  std::size_t dropped = 0;
+  frames_local->assign(msg.view_offsets.size(), MapFrame());
+  for (std::size_t v = 0; v < msg.view_offsets.size(); ++v)
+  {
+    MapFrame& frame = (*frames_local)[v];
+    const geometry_msgs::Point& o = msg.view_origins[v];
+    frame.sensor_origin_map = Eigen::Vector3d(o.x, o.y, o.z);
+    const std::size_t end = v + 1 < msg.view_offsets.size() ? msg.view_offsets[v + 1] : points;
+    frame.points_map.reserve(end - msg.view_offsets[v]);
+    for (std::size_t i = msg.view_offsets[v]; i < end; ++i)
+    {
+      const Eigen::Vector3f p(read(i, x_offset), read(i, y_offset), read(i, z_offset));
+      if (p.allFinite())
+        frame.points_map.push_back(p);
+      else
+        ++dropped;
+    }
+  }
+  if (non_finite)
+    *non_finite = dropped;
+}
+
+Pose2D toPose2D(const geometry_msgs::Pose& pose)
+{
+  const geometry_msgs::Quaternion& q = pose.orientation;
+  return Pose2D{pose.position.x, pose.position.y,
+                std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))};
+}
+
+void toMsg(const Pose2D& pose, geometry_msgs::Pose* msg)
+{
+  msg->position.x = pose.x_m;
+  msg->position.y = pose.y_m;
+  msg->position.z = 0.0;
+  msg->orientation.x = 0.0;
+  msg->orientation.y = 0.0;
+  msg->orientation.z = std::sin(0.5 * pose.yaw_rad);
+  msg->orientation.w = std::cos(0.5 * pose.yaw_rad);
+}
+
 }  // namespace trinocular_nbv

@@ -273,6 +273,47 @@ TEST(DiffDriveBase, OdometryErrorMatchesModel)
               heading_rms / kDeg);
 }
 
+TEST(DiffDriveBase, OdometryCovarianceMatchesErrors)
+{
+  const DiffDriveBaseConfig c;
+  const double distance_m = 4.0, dt = 0.05;
+  const int steps = static_cast<int>(std::lround((distance_m + 0.25) / 0.5 / dt));
+  // Mean squares over 400 seeds of the error along the path (x of the start frame), across it (y) and of
+  // the heading; each is known to about 10 % (the heading's relative spread of a squared normal / sqrt(400)).
+  double along = 0.0, across = 0.0, heading = 0.0;
+  Eigen::Matrix3d predicted;
+  const int runs = 400;
+  for (int run = 1; run <= runs; ++run)
+  {
+    DiffDriveBaseConfig config = c;
+    config.seed = static_cast<std::uint64_t>(run);
+    DiffDriveBase base(emptyWorld(), config, Pose2D{ -1.0, 2.0, 2.0 });
+    EXPECT_EQ(base.odometryCovariance(), Eigen::Matrix3d::Zero());
+    int k = 0;
+    drive(&base, 0.5, 0.0, steps, dt, &k);
+    const Pose2D drift = base.odometryDrift();
+    along += drift.x_m * drift.x_m / runs;
+    across += drift.y_m * drift.y_m / runs;
+    heading += drift.yaw_rad * drift.yaw_rad / runs;
+    predicted = base.odometryCovariance();
+  }
+  const double k = c.odom_scale_error, sd = c.odom_distance_noise, b = c.odom_heading_bias_rad_per_m,
+               sh = c.odom_heading_noise_rad_per_sqrt_m, d = distance_m;
+  const double along_model = k * k * d * d + sd * sd * d;
+  const double across_model = 0.25 * b * b * d * d * d * d + sh * sh * d * d * d / 3.0;
+  const double heading_model = b * b * d * d + sh * sh * d;
+  EXPECT_NEAR(predicted(0, 0), along_model + across_model, 1e-12);
+  EXPECT_NEAR(predicted(1, 1), along_model + across_model, 1e-12);
+  EXPECT_NEAR(predicted(2, 2), heading_model, 1e-12);
+  EXPECT_EQ(predicted(0, 1), 0.0);
+  EXPECT_NEAR(along, along_model, 0.25 * along_model);
+  EXPECT_NEAR(across, across_model, 0.25 * across_model);
+  EXPECT_NEAR(heading, heading_model, 0.25 * heading_model);
+  std::printf("4 m: rms error along %.3f (model %.3f) m, across %.3f (model %.3f) m, heading %.2f (model %.2f) deg\n",
+              std::sqrt(along), std::sqrt(along_model), std::sqrt(across), std::sqrt(across_model),
+              std::sqrt(heading) / kDeg, std::sqrt(heading_model) / kDeg);
+}
+
 TEST(DiffDriveBase, NoiselessOdometryEqualsTruePose)
 {
   const Pose2D start{ 1.0, 2.0, 0.7 };
@@ -294,6 +335,93 @@ TEST(DiffDriveBase, NoiselessOdometryEqualsTruePose)
   drive(&noisy, 0.4, 0.8, 300, 0.02, &k);
   const Pose2D expected = relative(start, noisy.truePose());
   EXPECT_GT(std::hypot(noisy.odomPose().x_m - expected.x_m, noisy.odomPose().y_m - expected.y_m), 1e-4);
+}
+
+TEST(DiffDriveBase, TeleportMovesOnlyTheTruth)
+{
+  auto world = std::make_shared<World>();
+  Wall wall;
+  wall.points = { { 1.0, -2.0 }, { 1.0, 2.0 } };
+  wall.thickness_m = 0.1;
+  wall.height_m = 2.0;
+  world->walls.push_back(wall);
+  const double dt = 0.02;
+  DiffDriveBase base(world, DiffDriveBaseConfig(), Pose2D());
+  int k = 0;
+  drive(&base, 0.5, 0.0, 200, dt, &k);
+  ASSERT_TRUE(base.inContact());
+  const Pose2D odom = base.odomPose();
+  const double distance = base.distanceTravelled();
+  ASSERT_GT(distance, 0.5);
+
+  // A turning, commanded base in contact is kidnapped to the other side of the wall.
+  drive(&base, 0.0, 1.0, 10, dt, &k);
+  ASSERT_TRUE(base.inContact());
+  ASSERT_NE(base.angularVelocity(), 0.0);
+  const Pose2D before = base.odomPose();
+  ASSERT_NE(before.yaw_rad, odom.yaw_rad);
+  base.command(0.4, 0.5, k * dt);
+  base.teleport(Pose2D{ 3.0, 1.0, 3.0 * M_PI });
+  EXPECT_EQ(base.truePose().x_m, 3.0);
+  EXPECT_EQ(base.truePose().y_m, 1.0);
+  EXPECT_NEAR(std::abs(base.truePose().yaw_rad), M_PI, 1e-12);  // wrapped
+  EXPECT_EQ(base.odomPose().x_m, before.x_m);
+  EXPECT_EQ(base.odomPose().y_m, before.y_m);
+  EXPECT_EQ(base.odomPose().yaw_rad, before.yaw_rad);
+  EXPECT_EQ(base.distanceTravelled(), distance);
+  EXPECT_EQ(base.linearVelocity(), 0.0);
+  EXPECT_EQ(base.angularVelocity(), 0.0);
+  EXPECT_FALSE(base.inContact());
+  EXPECT_EQ(base.contactSolid(), -1);
+  EXPECT_TRUE(base.contactReason().empty());
+  // The goal is gone too: without a new command the base stays where it was put.
+  base.step(dt, k * dt + dt);
+  EXPECT_EQ(base.truePose().x_m, 3.0);
+  EXPECT_EQ(base.truePose().y_m, 1.0);
+  EXPECT_EQ(base.distanceTravelled(), distance);
+  EXPECT_EQ(base.odomPose().yaw_rad, before.yaw_rad);
+  // A new command drives it from there.
+  base.command(0.4, 0.0, k * dt + dt);
+  base.step(dt, k * dt + 2.0 * dt);
+  const double x = base.truePose().x_m;
+  EXPECT_LT(x, 3.0);
+
+  // A non-finite pose is refused and changes nothing.
+  EXPECT_THROW(base.teleport(Pose2D{ std::nan(""), 0.0, 0.0 }), std::invalid_argument);
+  EXPECT_THROW(base.teleport(Pose2D{ 0.0, 0.0, std::numeric_limits<double>::infinity() }), std::invalid_argument);
+  EXPECT_EQ(base.truePose().x_m, x);
+  EXPECT_EQ(base.truePose().y_m, 1.0);
+}
+
+TEST(DiffDriveBase, OdometryDriftSinceStartOrTeleport)
+{
+  const Pose2D start{ 1.0, 2.0, 0.7 };
+  DiffDriveBase exact(emptyWorld(), noiseless(), start);
+  DiffDriveBase noisy(emptyWorld(), DiffDriveBaseConfig(), start);
+  int k = 0, m = 0;
+  drive(&exact, 0.4, 0.5, 200, 0.02, &k);
+  drive(&noisy, 0.4, 0.5, 200, 0.02, &m);
+  EXPECT_NEAR(exact.odometryDrift().x_m, 0.0, 1e-9);
+  EXPECT_NEAR(exact.odometryDrift().y_m, 0.0, 1e-9);
+  EXPECT_NEAR(exact.odometryDrift().yaw_rad, 0.0, 1e-9);
+  // The drift is the difference of the odometric and the true pose, seen from the start.
+  const Pose2D truth = relative(start, noisy.truePose());
+  EXPECT_NEAR(noisy.odometryDrift().x_m, noisy.odomPose().x_m - truth.x_m, 1e-12);
+  EXPECT_NEAR(noisy.odometryDrift().y_m, noisy.odomPose().y_m - truth.y_m, 1e-12);
+  EXPECT_NEAR(noisy.odometryDrift().yaw_rad, std::remainder(noisy.odomPose().yaw_rad - truth.yaw_rad, 2.0 * M_PI),
+              1e-12);
+  EXPECT_GT(std::hypot(noisy.odometryDrift().x_m, noisy.odometryDrift().y_m), 1e-4);
+
+  // A kidnap is no odometry error: the drift restarts from zero and then grows with the new motion only.
+  exact.teleport(Pose2D{ -4.0, 3.0, -2.0 });
+  noisy.teleport(Pose2D{ -4.0, 3.0, -2.0 });
+  EXPECT_EQ(noisy.odometryDrift().x_m, 0.0);
+  EXPECT_EQ(noisy.odometryDrift().y_m, 0.0);
+  EXPECT_EQ(noisy.odometryDrift().yaw_rad, 0.0);
+  drive(&exact, -0.3, 0.6, 200, 0.02, &k);
+  EXPECT_NEAR(exact.odometryDrift().x_m, 0.0, 1e-9);
+  EXPECT_NEAR(exact.odometryDrift().y_m, 0.0, 1e-9);
+  EXPECT_NEAR(exact.odometryDrift().yaw_rad, 0.0, 1e-9);
 }
 
 TEST(DiffDriveBase, SameSeedSameOdometry)

@@ -148,7 +148,11 @@ TEST(LocalMapRegistration, RecoversKnownOffsets)
 TEST(LocalMapRegistration, ConvergenceBasin)
 {
   const Scene scene = roomScene();
-  const LocalMapRegistration registration{LocalMapRegistrationConfig()};
+  // The basin is set by the first correspondence distance; measured with a wide one (the default, 0.3 m,
+  // keeps unseen parts of a local map from being pulled onto known walls).
+  LocalMapRegistrationConfig wide;
+  wide.icp_threshold_dist_start_m = 1.0;
+  const LocalMapRegistration registration{wide};
   const int kDirections = 8;
 
   // Translation basin: the largest start error recovered from in all eight directions (no rotation).

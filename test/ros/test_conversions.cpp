@@ -271,4 +271,97 @@ TEST(Conversions, GreyViewsShareMonoBuffersAndConvertColour)
   EXPECT_EQ(grey.at<std::uint8_t>(0, 0), 76);  // the same byte read as red: 0.299 * 255
 }
 
+namespace
+{
+std::vector<MapFrame> twoViews()
+{
+  std::vector<MapFrame> frames(2);
+  frames[0].sensor_origin_map = Eigen::Vector3d(0.1, 0.0, 0.9);
+  frames[0].points_map = {Eigen::Vector3f(1, 0, 0.5), Eigen::Vector3f(1, 0.1, 0.6)};
+  frames[1].sensor_origin_map = Eigen::Vector3d(0.0, 0.1, 0.9);
+  frames[1].points_map = {Eigen::Vector3f(0, 2, 1.0)};
+  return frames;
+}
+
+LocalMap localMapOf(const std::vector<MapFrame>& frames)
+{
+  LocalMap msg;
+  toMsg(frames, &msg);
+  msg.pose.orientation.w = 1.0;
+  return msg;
+}
+}  // namespace
+
+TEST(Conversions, LocalMapRoundTripKeepsViewsAndOrigins)
+{
+  const std::vector<MapFrame> frames = twoViews();
+  const LocalMap msg = localMapOf(frames);
+  ASSERT_EQ(validateLocalMap(msg, 100), "");
+  EXPECT_EQ(msg.view_offsets, (std::vector<std::uint32_t>{0, 2}));
+  std::vector<MapFrame> back;
+  std::size_t non_finite = 99;
+  fromMsg(msg, &back, &non_finite);
+  EXPECT_EQ(non_finite, 0u);
+  ASSERT_EQ(back.size(), 2u);
+  for (std::size_t v = 0; v < 2; ++v)
+  {
+    EXPECT_TRUE(back[v].sensor_origin_map.isApprox(frames[v].sensor_origin_map));
+    ASSERT_EQ(back[v].points_map.size(), frames[v].points_map.size());
+    for (std::size_t i = 0; i < frames[v].points_map.size(); ++i)
+      EXPECT_EQ(back[v].points_map[i], frames[v].points_map[i]);
+  }
+}
+
+TEST(Conversions, LocalMapNonFinitePointsAreDroppedAndCounted)
+{
+  std::vector<MapFrame> frames = twoViews();
+  frames[0].points_map[1].y() = std::numeric_limits<float>::quiet_NaN();
+  const LocalMap msg = localMapOf(frames);
+  EXPECT_FALSE(msg.cloud.is_dense);
+  ASSERT_EQ(validateLocalMap(msg, 100), "");
+  std::vector<MapFrame> back;
+  std::size_t non_finite = 0;
+  fromMsg(msg, &back, &non_finite);
+  EXPECT_EQ(non_finite, 1u);
+  EXPECT_EQ(back[0].points_map.size(), 1u);
+  EXPECT_EQ(back[1].points_map.size(), 1u);
+}
+
+TEST(Conversions, MalformedLocalMapsAreRefused)
+{
+  const LocalMap good = localMapOf(twoViews());
+  LocalMap msg = good;
+  msg.view_origins.pop_back();
+  EXPECT_NE(validateLocalMap(msg, 100).find("view origins"), std::string::npos);
+  msg = good;
+  msg.view_offsets[1] = 7;
+  EXPECT_NE(validateLocalMap(msg, 100).find("view offset 1"), std::string::npos);
+  msg = good;
+  msg.view_offsets[0] = 1;
+  EXPECT_NE(validateLocalMap(msg, 100).find("point 0"), std::string::npos);
+  msg = good;
+  msg.view_origins[0].z = std::numeric_limits<double>::infinity();
+  EXPECT_NE(validateLocalMap(msg, 100).find("not finite"), std::string::npos);
+  msg = good;
+  msg.pose.orientation.w = 0.5;
+  EXPECT_NE(validateLocalMap(msg, 100).find("quaternion"), std::string::npos);
+  msg = good;
+  msg.cloud.data.pop_back();
+  EXPECT_NE(validateLocalMap(msg, 100).find("cloud:"), std::string::npos);
+  EXPECT_NE(validateLocalMap(good, 2).find("exceeds"), std::string::npos);
+}
+
+TEST(Conversions, PlanarPoseRoundTrip)
+{
+  for (double yaw : {0.0, 0.5, -2.0, 3.1})
+  {
+    geometry_msgs::Pose msg;
+    toMsg(Pose2D{1.5, -2.0, yaw}, &msg);
+    const Pose2D back = toPose2D(msg);
+    EXPECT_DOUBLE_EQ(back.x_m, 1.5);
+    EXPECT_DOUBLE_EQ(back.y_m, -2.0);
+    EXPECT_NEAR(back.yaw_rad, yaw, 1e-12);
+  }
+}
+
 }  // namespace trinocular_nbv

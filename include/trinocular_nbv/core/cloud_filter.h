@@ -14,7 +14,7 @@ namespace trinocular_nbv
 struct CloudFilterConfig
 {
   bool height_band_enabled = true;  ///< keep points with min_height_m <= z <= max_height_m (target frame)
-  double min_height_m = 0.05;       ///< lower edge of the height band [m]
+  double min_height_m = -0.1;       ///< lower edge of the height band [m]; below the floor, which mappers need
   double max_height_m = 2.0;        ///< upper edge of the height band [m]
   bool voxel_enabled = true;        ///< replace the points of each voxel by their centroid
   double voxel_leaf_m = 0.02;       ///< voxel edge [m]

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "trinocular_nbv/core/world.h"
 
 namespace trinocular_nbv
@@ -68,8 +70,9 @@ double footprintClearance(const std::vector<Prism>& solids, double x_m, double y
  * and noisy wheel odometry.
  *
  * Ground truth lives in the world frame; the odom frame coincides with the start pose, so odomPose()
- * starts at the identity and drifts by the noise model of DiffDriveBaseConfig.
- * Not thread-safe: the caller serialises command() and step().
+ * starts at the identity and drifts by the noise model of DiffDriveBaseConfig (a teleport() moves the
+ * truth away from the odometry at once).
+ * Not thread-safe: the caller serialises command(), step() and teleport().
  */
 class DiffDriveBase
 {
@@ -106,6 +109,15 @@ public:
    */
   void step(double dt_s, double now_s);
 
+  /**
+   * @brief Moves the true pose only, as a kidnap: the wheels feel nothing, so odomPose() and
+   * distanceTravelled() stay as they are. The base stops (velocities and goal zero), the contact is
+   * cleared and odometryDrift() starts again from zero.
+   * @param[in] true_pose new true pose in the world frame
+   * @throws std::invalid_argument when a value is not finite
+   */
+  void teleport(const Pose2D& true_pose);
+
   const Pose2D& truePose() const { return true_pose_; }   ///< true pose in the world frame
   const Pose2D& odomPose() const { return odom_pose_; }   ///< odometric pose in the odom frame
   double linearVelocity() const { return v_m_s_; }        ///< forward speed at the end of the last step [m/s]
@@ -118,6 +130,24 @@ public:
   int contactSolid() const { return contact_solid_; }     ///< index into World::solids() of the contact, -1 without
   /// @brief Empty without contact, else e.g. "contact with solid 3 (clearance 0.000 m)".
   const std::string& contactReason() const { return contact_reason_; }
+  /**
+   * @brief Error of the odometry accumulated since the start or the last teleport(): the odometric motion
+   * minus the true motion, both expressed in the frame of the base at that reference.
+   * @return x, y: position error [m]; yaw_rad: heading error, wrapped to [-pi, pi] [rad]
+   */
+  Pose2D odometryDrift() const;
+  /**
+   * @brief Mean-square error of odomPose() as (x, y, yaw), from the noise model and distanceTravelled() D.
+   *
+   * Along the path the distance error has (k D)² + σ_d² D, the heading (b D)² + σ_θ² D, and across the
+   * path the integrated heading error (b D²/2)² + σ_θ² D³/3 (k = odom_scale_error, σ_d =
+   * odom_distance_noise, b = odom_heading_bias_rad_per_m, σ_θ = odom_heading_noise_rad_per_sqrt_m). The
+   * systematic parts count as error because a consumer does not know them. The directions along and
+   * across the path turn with it, so x and y each get the sum of both (a bound for either direction);
+   * cross terms are zero. Rotation in place adds nothing, as in the noise model.
+   * @return diagonal 3x3 matrix [m², m², rad²]
+   */
+  Eigen::Matrix3d odometryCovariance() const;
   /// @brief Signed clearance of the footprint to the nearest solid at the true pose [m].
   double clearance() const;
   const DiffDriveBaseConfig& config() const { return config_; }
@@ -133,6 +163,9 @@ private:
   std::normal_distribution<double> normal_{ 0.0, 1.0 };
   Pose2D true_pose_;
   Pose2D odom_pose_;
+  // Poses at the start or the last teleport, the reference of odometryDrift().
+  Pose2D true_reference_;
+  Pose2D odom_reference_;
   double v_goal_m_s_ = 0.0, w_goal_rad_s_ = 0.0;
   double last_command_s_ = 0.0;
   bool has_command_ = false;

@@ -19,7 +19,9 @@ struct LocalMapRegistrationConfig
   /// @name MRPT ICP (mrpt::slam::CICP::TConfigParams, classic point-to-point algorithm)
   /// @{
   int icp_max_iterations = 200;             ///< iteration cap of the ICP (all threshold stages together)
-  double icp_threshold_dist_start_m = 1.0;  ///< initial correspondence distance (sets the convergence basin) [m]
+  /// initial correspondence distance: sets the convergence basin, and how far an unseen part of the local map
+  /// may be pulled onto known walls (odometry between stops errs by centimetres) [m]
+  double icp_threshold_dist_start_m = 0.3;
   double icp_threshold_dist_end_m = 0.05;   ///< ICP stops once the shrinking distance falls below this [m]
   double icp_threshold_ang_rad = 0.05;      ///< extra correspondence distance per metre of range [rad]
   double icp_alfa = 0.5;                    ///< factor that shrinks the thresholds at each convergence (0, 1)
@@ -39,7 +41,9 @@ struct LocalMapRegistrationConfig
 
   /// @name Acceptance thresholds: a registration failing any is rejected
   /// @{
-  double min_goodness = 0.6;   ///< least fraction of local points with a global correspondence (MRPT goodness) [0, 1]
+  /// least fraction of local points with a global correspondence (MRPT goodness) [0, 1]; low, because each
+  /// stop of an exploration sees much that is new (the other thresholds decide trust)
+  double min_goodness = 0.3;
   int min_matched_points = 50;  ///< least local points matched within match_distance_m
   double max_correction_m = 0.5;  ///< largest translation from the odometry guess [m]; a 1 m kidnap is refused
   double max_correction_rad = 0.2618;  ///< largest rotation from the odometry guess [rad] (15 deg); 30 deg is refused

@@ -3,10 +3,14 @@
 #include <ros/node_handle.h>
 
 #include "trinocular_nbv/core/cloud_filter.h"
+#include "trinocular_nbv/core/diff_drive_base.h"
+#include "trinocular_nbv/core/local_map_registration.h"
+#include "trinocular_nbv/core/occupancy_mapper.h"
 #include "trinocular_nbv/core/pan_tilt_head.h"
 #include "trinocular_nbv/core/stripe_detector.h"
 #include "trinocular_nbv/core/stripe_triangulator.h"
 #include "trinocular_nbv/core/trinocular_simulator.h"
+#include "trinocular_nbv/core/voxel_mapper.h"
 
 namespace trinocular_nbv
 {
@@ -23,6 +27,17 @@ StripeDetectorConfig loadStripeDetectorConfig(const ros::NodeHandle& pnh);
 StripeTriangulatorConfig loadStripeTriangulatorConfig(const ros::NodeHandle& pnh);
 /// @brief Cloud filter steps (config/cloud_filter.yaml).
 CloudFilterConfig loadCloudFilterConfig(const ros::NodeHandle& pnh);
+/// @brief Simulated differential-drive base (config/simulator.yaml), checked by DiffDriveBaseConfig::validate();
+/// `odom_seed` must be a non-negative integer.
+DiffDriveBaseConfig loadDiffDriveBaseConfig(const ros::NodeHandle& pnh);
+/// @brief Occupancy grid (config/mapping.yaml), checked by OccupancyMapperConfig::validate().
+OccupancyMapperConfig loadOccupancyMapperConfig(const ros::NodeHandle& pnh);
+/// @brief OctoMap voxels (config/mapping.yaml, the `voxel/` keys: pass ros::NodeHandle(pnh, "voxel")),
+/// checked by VoxelMapperConfig::validate().
+VoxelMapperConfig loadVoxelMapperConfig(const ros::NodeHandle& pnh);
+/// @brief ICP registration and its acceptance thresholds (config/localization.yaml), checked by
+/// LocalMapRegistrationConfig::validate().
+LocalMapRegistrationConfig loadLocalMapRegistrationConfig(const ros::NodeHandle& pnh);
 
 /**
  * @brief The head's kinematic chain from a URDF (robot_description): pan_joint, tilt_joint and the fixed

@@ -3,16 +3,20 @@
 #include <string>
 #include <vector>
 
+#include <geometry_msgs/Pose.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <opencv2/core.hpp>
 #include <pcl/point_cloud.h>
 
+#include "trinocular_nbv/LocalMap.h"
 #include "trinocular_nbv/ProjectorInfo.h"
+#include "trinocular_nbv/core/occupancy_mapper.h"
 #include "trinocular_nbv/core/sensor_model.h"
 #include "trinocular_nbv/core/stripe_point.h"
 #include "trinocular_nbv/core/stripe_triangulator.h"
+#include "trinocular_nbv/core/world.h"
 
 namespace trinocular_nbv
 {
@@ -76,5 +80,30 @@ std::string validateStereoPair(const sensor_msgs::Image& left, const sensor_msgs
  * and rgb8 are converted. The view lives as long as the message.
  */
 void toGrey(const sensor_msgs::Image& image, cv::Mat* grey);
+
+/**
+ * @brief A LocalMap's cloud (x, y, z float32, dense), view_offsets and view_origins from frames in the
+ * local frame; the caller sets header, pose and the cloud's header.
+ */
+void toMsg(const std::vector<MapFrame>& frames_local, LocalMap* msg);
+
+/**
+ * @brief Checks a LocalMap before fromMsg(): the cloud's layout (validateCloud), one origin per view,
+ * non-decreasing offsets within the cloud, finite origins and pose, a unit quaternion.
+ * @return empty when usable, else the reason
+ */
+std::string validateLocalMap(const LocalMap& msg, std::size_t max_points);
+
+/**
+ * @brief The frames of a validated LocalMap, in the local frame.
+ * @param[out] frames_local one frame per view
+ * @param[out] non_finite points dropped because a coordinate was NaN or infinite (may be null)
+ */
+void fromMsg(const LocalMap& msg, std::vector<MapFrame>* frames_local, std::size_t* non_finite);
+
+/// @brief The planar part of a pose: x, y and the yaw of its quaternion.
+Pose2D toPose2D(const geometry_msgs::Pose& pose);
+/// @brief A pose on the floor (z = 0) from a planar one.
+void toMsg(const Pose2D& pose, geometry_msgs::Pose* msg);
 
 }  // namespace trinocular_nbv

@@ -1,0 +1,91 @@
+#include "trinocular_nbv/core/local_map.h"
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <unordered_set>
+
+namespace trinocular_nbv
+{
+
+namespace
+{
+// Cells of +-2^31 * cell_m cover any finite map; the key packs the two signed indices.
+std::uint64_t cellKey(double x_m, double y_m, double cell_m)
+{
+  const auto ix = static_cast<std::int64_t>(std::floor(x_m / cell_m));
+  const auto iy = static_cast<std::int64_t>(std::floor(y_m / cell_m));
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(ix)) << 32) | static_cast<std::uint32_t>(iy);
+}
+}  // namespace
+
+std::vector<MapFrame> transformFrames(const std::vector<MapFrame>& frames, const Pose2D& pose)
+{
+  const double cd = std::cos(pose.yaw_rad), sd = std::sin(pose.yaw_rad);
+  const float c = static_cast<float>(cd), s = static_cast<float>(sd);
+  const float tx = static_cast<float>(pose.x_m), ty = static_cast<float>(pose.y_m);
+  std::vector<MapFrame> out(frames.size());
+  for (std::size_t f = 0; f < frames.size(); ++f)
+  {
+    const Eigen::Vector3d& o = frames[f].sensor_origin_map;
+    out[f].sensor_origin_map = Eigen::Vector3d(cd * o.x() - sd * o.y() + pose.x_m, sd * o.x() + cd * o.y() + pose.y_m, o.z());
+    out[f].points_map.reserve(frames[f].points_map.size());
+    for (const Eigen::Vector3f& p : frames[f].points_map)
+      out[f].points_map.emplace_back(c * p.x() - s * p.y() + tx, s * p.x() + c * p.y() + ty, p.z());
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector2d> obstaclePoints2D(const std::vector<MapFrame>& frames, double min_height_m,
+                                              double max_height_m, double cell_m)
+{
+  std::vector<Eigen::Vector2d> points;
+  std::unordered_set<std::uint64_t> cells;
+  for (const MapFrame& frame : frames)
+    for (const Eigen::Vector3f& p : frame.points_map)
+    {
+      if (!p.allFinite() || p.z() < min_height_m || p.z() > max_height_m)
+        continue;
+      if (cells.insert(cellKey(p.x(), p.y(), cell_m)).second)
+        points.emplace_back(p.x(), p.y());
+    }
+  return points;
+}
+
+ObstaclePointMap::ObstaclePointMap(double cell_m) : cell_m_(cell_m)
+{
+  if (!(std::isfinite(cell_m) && cell_m > 0.0))
+    throw std::invalid_argument("ObstaclePointMap: the cell edge must be positive");
+}
+
+void ObstaclePointMap::insert(const std::vector<MapFrame>& frames_map, double min_height_m, double max_height_m)
+{
+  for (const MapFrame& frame : frames_map)
+  {
+    const Eigen::Vector2d origin = frame.sensor_origin_map.head<2>();
+    for (const Eigen::Vector3f& p : frame.points_map)
+    {
+      if (!p.allFinite() || p.z() < min_height_m || p.z() > max_height_m)
+        continue;
+      const Eigen::Vector2d point = p.head<2>().cast<double>();
+      const Eigen::Vector2d toward = origin - point;
+      if (!(toward.norm() > 0.0))
+        continue;
+      cells_.emplace(cellKey(point.x(), point.y(), cell_m_), Sample{point, toward.normalized()});
+    }
+  }
+}
+
+std::vector<Eigen::Vector2d> ObstaclePointMap::pointsFacing(const Eigen::Vector2d& centre, double half_width_m) const
+{
+  std::vector<Eigen::Vector2d> points;
+  for (const auto& cell : cells_)
+  {
+    const Sample& s = cell.second;
+    if (((s.point - centre).array().abs() <= half_width_m).all() && s.toward_sensor.dot(centre - s.point) > 0.0)
+      points.push_back(s.point);
+  }
+  return points;
+}
+
+}  // namespace trinocular_nbv
