@@ -9,7 +9,8 @@
 // boxes per room. A local map is a head sweep as the sensor gives it: 9 views 40 deg apart, each 31
 // vertical stripe planes 1.6 deg apart through the projector centre, each stripe sampled over elevation
 // and kept where it meets a wall, a box or the floor between 0.4 and 3 m, with 3 mm noise. The global map
-// is the grid of four sweeps per room at their true poses; ICP gets the centres of its occupied cells.
+// is made of four sweeps per room at their true poses: a grid, and the ICP reference of the localization
+// nodelet (ObstaclePointMap: raw obstacle points, one per 5 cm cell).
 // Worlds, sweeps and grown maps are built once per size, outside the timed loops.
 
 #include <benchmark/benchmark.h>
@@ -202,7 +203,7 @@ struct MapData
   std::vector<Room> rooms;  ///< nearest the centre first
   /// The explored map: the explore sweeps of every room inserted at their true poses.
   OccupancyMapper explored;
-  std::vector<Eigen::Vector2d> global_points;  ///< centres of the explored map's occupied cells [m]
+  ObstaclePointMap reference{0.05};  ///< the explore sweeps' obstacle points, as the localization keeps them
   std::vector<MapFrame> corner_sweeps;  ///< first explore sweeps of the corner rooms (grow a grid to the world)
   std::map<int, std::vector<MapFrame>> local_sweeps;  ///< local sweep of the central room, by samples per stripe
 
@@ -225,15 +226,14 @@ MapData& mapData(int size_m)
     data->world = roomsWorld(size_m, &data->rooms);
     data->caster = std::make_unique<WorldRaycaster>(data->world);
     std::uint32_t seed = 100;
+    const OccupancyMapperConfig grid_config;
     for (const Room& room : data->rooms)
       for (const Pose2D& p : room.explore)
-        data->explored.insert(sweep(*data->caster, p, kMapBuildSamples, seed++));
-    const OccupancyMapper& m = data->explored;
-    for (int iy = 0; iy < m.height(); ++iy)
-      for (int ix = 0; ix < m.width(); ++ix)
-        if (m.state(ix, iy) == CellState::kOccupied)
-          data->global_points.emplace_back(m.origin_x() + (ix + 0.5) * m.resolution(),
-                                           m.origin_y() + (iy + 0.5) * m.resolution());
+      {
+        const std::vector<MapFrame> frames = sweep(*data->caster, p, kMapBuildSamples, seed++);
+        data->explored.insert(frames);
+        data->reference.insert(frames, grid_config.min_obstacle_height_m, grid_config.max_obstacle_height_m);
+      }
     // The corner rooms are the farthest from the centre; for 2 x 2 rooms every room is one.
     const std::size_t rooms = data->rooms.size();
     for (std::size_t r = rooms >= 4 ? rooms - 4 : 0; r < rooms; ++r)
@@ -246,11 +246,11 @@ MapData& mapData(int size_m)
 }
 
 /**
- * ICP of a local map against the centres of the explored map's occupied cells, from a guess off by
- * (5 cm, 3 cm, 1 deg). The local map is one sweep (the real case) or, to vary the point count, the local
- * sweeps of the `sweeps` rooms nearest the centre, all in the frame of the first; it is thinned to 5 cm
- * cells as ICP receives it. error_mm is the registered position's distance from the truth: the wall faces
- * lie on cell edges here, so cell centres sit up to half a cell off the faces.
+ * ICP of a local map against the reference, from a guess off by (5 cm, 3 cm, 1 deg). The local map is one
+ * sweep (the real case) or, to vary the point count, the local sweeps of the `sweeps` rooms nearest the
+ * centre, all in the frame of the first; it is thinned to 5 cm cells as ICP receives it. crop 1 takes the
+ * reference as the nodelet does (points facing the guess within 5 m of it), crop 0 every point facing the
+ * guess (the cost of ICP against the global map's size). error_mm is the registered position's distance from the truth.
  */
 void BM_Icp(benchmark::State& state)
 {
@@ -269,18 +269,22 @@ void BM_Icp(benchmark::State& state)
       obstaclePoints2D(transformFrames(frames_map, inverse(truth)), grid_config.min_obstacle_height_m,
                        grid_config.max_obstacle_height_m, grid_config.resolution_m);
   const Pose2D guess{truth.x_m + kGuessErrorXM, truth.y_m + kGuessErrorYM, truth.yaw_rad + kGuessErrorYawRad};
+  const bool crop = state.range(2) != 0;
+  const double whole_m = 1e6;
+  const std::vector<Eigen::Vector2d> global_points =
+      data.reference.pointsFacing(Eigen::Vector2d(guess.x_m, guess.y_m), crop ? 5.0 : whole_m);
   const LocalMapRegistration registration{LocalMapRegistrationConfig()};
   RegistrationResult result;
   for (auto _ : state)
   {
-    result = registration.registerLocalMap(data.global_points, points_local, guess);
+    result = registration.registerLocalMap(global_points, points_local, guess);
     benchmark::DoNotOptimize(result.pose_map.x_m);
   }
   if (!result.accepted)
     std::fprintf(stderr, "BM_Icp map_m %d sweeps %zu: registration rejected: %s\n", static_cast<int>(state.range(0)),
                  sweeps, result.reason.c_str());
   state.counters["points_2d"] = static_cast<double>(points_local.size());
-  state.counters["global_points"] = static_cast<double>(data.global_points.size());
+  state.counters["global_points"] = static_cast<double>(global_points.size());
   state.counters["accepted"] = result.accepted ? 1.0 : 0.0;
   state.counters["icp_iterations"] = result.iterations;
   state.counters["matched"] = result.matched_points;
@@ -363,14 +367,15 @@ constexpr int kMapSizesM[] = {10, 20, 40};
 
 void icpCases(benchmark::internal::Benchmark* b)
 {
-  b->ArgNames({"map_m", "sweeps"});
-  for (int size : kMapSizesM)
-  {
-    const int rooms = (size / 5) * (size / 5);
-    for (int sweeps : {1, 4, 16, 64})
-      if (sweeps <= rooms)
-        b->Args({size, sweeps});
-  }
+  b->ArgNames({"map_m", "sweeps", "crop"});
+  for (int crop : {0, 1})
+    for (int size : kMapSizesM)
+    {
+      const int rooms = (size / 5) * (size / 5);
+      for (int sweeps : {1, 4, 16, 64})
+        if (sweeps <= rooms)
+          b->Args({size, sweeps, crop});
+    }
   b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.5);
 }
 
@@ -438,7 +443,7 @@ public:
     printStage("Grid publication: toOccupancyValues", "BM_OccupancyValues", {"grid_cells"});
     printStage("Grid publication: occlusionBoundary", "BM_OcclusionBoundary", {"grid_cells", "boundary_cells"});
 
-    const double icp = ms("BM_Icp", "map_m:40/sweeps:1");
+    const double icp = ms("BM_Icp", "map_m:40/sweeps:1/crop:1");
     const double grid = ms("BM_GridInsert", "map_m:40/stripe_samples:" + std::to_string(kDefaultSamples));
     const double voxel = ms("BM_VoxelInsert", "map_m:40/stripe_samples:" + std::to_string(kDefaultSamples));
     const double values = ms("BM_OccupancyValues", "map_m:40");

@@ -22,6 +22,9 @@ max_points: 2000000
 min_obstacle_height_m: 0.05
 max_obstacle_height_m: 2.0
 scan_cell_m: 0.05
+# Least points of a scan cell that counts: a surface puts dozens of points into a cell, a wrong stereo match
+# scatters single ones. Default 3.
+min_cell_points: 3
 
 # MRPT ICP (classic point-to-point, shrinking thresholds).
 # Iteration cap of all threshold stages together. Default 200.
@@ -44,8 +47,11 @@ icp_decimation: 2
 match_distance_m: 0.1
 # Global neighbours of the PCA normal of a global point (>= 3). Default 8.
 normal_neighbours: 8
-# Gauss-Newton point-to-line steps after ICP (0 = off). Default 10.
-refinement_iterations: 10
+# Gauss-Newton point-to-line steps after ICP (0 = off). Default 20.
+refinement_iterations: 20
+# Scale of the Cauchy weight of each point-to-line residual in the refinement: a surface seen for the
+# first time near a known one (centimetres off) must not pull the pose [m]. Default 0.01.
+robust_scale_m: 0.01
 # Floor of the residual sigma that scales the covariance [m]. Default 0.005.
 min_residual_sigma_m: 0.005
 # Standard deviation given to a direction the geometry does not constrain; also on the diagonal of the
@@ -72,3 +78,7 @@ min_information_eigenvalue: 0.02
 # the sensor's range (3 m) plus the largest correction, and keeps the ICP's cost independent of the map's
 # size [m]. Default 5.0.
 reference_radius_m: 5.0
+# Views (of any local map) that must have seen a reference cell before ICP uses it: wrong stereo matches
+# rarely repeat. While fewer than 4 * min_matched_points such cells lie near the guess (a young map), all
+# cells are used. Default 2.
+reference_min_views: 2

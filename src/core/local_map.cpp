@@ -1,9 +1,9 @@
 #include "trinocular_nbv/core/local_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
-#include <unordered_set>
 
 namespace trinocular_nbv
 {
@@ -36,19 +36,68 @@ std::vector<MapFrame> transformFrames(const std::vector<MapFrame>& frames, const
   return out;
 }
 
-std::vector<Eigen::Vector2d> obstaclePoints2D(const std::vector<MapFrame>& frames, double min_height_m,
-                                              double max_height_m, double cell_m)
+namespace
 {
-  std::vector<Eigen::Vector2d> points;
-  std::unordered_set<std::uint64_t> cells;
+/// The in-band obstacle points of frames per cell: the first point, the mean direction toward the sensor
+/// origins that saw it (unit vectors summed), and the count; in the order the cells were first met.
+struct Cell
+{
+  std::uint64_t key;
+  Eigen::Vector2d first;
+  Eigen::Vector2d toward;
+  std::size_t count;
+};
+
+std::vector<Cell> cellsOf(const std::vector<MapFrame>& frames, double min_height_m, double max_height_m, double cell_m)
+{
+  struct Sample
+  {
+    std::uint64_t key;
+    std::size_t order;
+    Eigen::Vector2d point, toward;
+  };
+  std::vector<Sample> samples;
   for (const MapFrame& frame : frames)
+  {
+    const Eigen::Vector2d origin = frame.sensor_origin_map.head<2>();
     for (const Eigen::Vector3f& p : frame.points_map)
     {
       if (!p.allFinite() || p.z() < min_height_m || p.z() > max_height_m)
         continue;
-      if (cells.insert(cellKey(p.x(), p.y(), cell_m)).second)
-        points.emplace_back(p.x(), p.y());
+      const Eigen::Vector2d point = p.head<2>().cast<double>();
+      const Eigen::Vector2d toward = origin - point;
+      samples.push_back({cellKey(point.x(), point.y(), cell_m), samples.size(), point,
+                         toward.norm() > 0.0 ? Eigen::Vector2d(toward.normalized()) : Eigen::Vector2d::Zero()});
     }
+  }
+  std::sort(samples.begin(), samples.end(),
+            [](const Sample& a, const Sample& b) { return a.key < b.key || (a.key == b.key && a.order < b.order); });
+  std::vector<std::pair<std::size_t, Cell>> cells;  // (first sample's order, cell)
+  for (std::size_t begin = 0; begin < samples.size();)
+  {
+    std::size_t end = begin;
+    Eigen::Vector2d toward = Eigen::Vector2d::Zero();
+    for (; end < samples.size() && samples[end].key == samples[begin].key; ++end)
+      toward += samples[end].toward;
+    cells.push_back({samples[begin].order, Cell{samples[begin].key, samples[begin].point, toward, end - begin}});
+    begin = end;
+  }
+  std::sort(cells.begin(), cells.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Cell> out;
+  out.reserve(cells.size());
+  for (auto& c : cells)
+    out.push_back(c.second);
+  return out;
+}
+}  // namespace
+
+std::vector<Eigen::Vector2d> obstaclePoints2D(const std::vector<MapFrame>& frames, double min_height_m,
+                                              double max_height_m, double cell_m, std::size_t min_points)
+{
+  std::vector<Eigen::Vector2d> points;
+  for (const Cell& cell : cellsOf(frames, min_height_m, max_height_m, cell_m))
+    if (cell.count >= min_points)
+      points.push_back(cell.first);
   return points;
 }
 
@@ -58,31 +107,29 @@ ObstaclePointMap::ObstaclePointMap(double cell_m) : cell_m_(cell_m)
     throw std::invalid_argument("ObstaclePointMap: the cell edge must be positive");
 }
 
-void ObstaclePointMap::insert(const std::vector<MapFrame>& frames_map, double min_height_m, double max_height_m)
+void ObstaclePointMap::insert(const std::vector<MapFrame>& frames_map, double min_height_m, double max_height_m,
+                              std::size_t min_points)
 {
   for (const MapFrame& frame : frames_map)
-  {
-    const Eigen::Vector2d origin = frame.sensor_origin_map.head<2>();
-    for (const Eigen::Vector3f& p : frame.points_map)
+    for (const Cell& cell : cellsOf({frame}, min_height_m, max_height_m, cell_m_))
     {
-      if (!p.allFinite() || p.z() < min_height_m || p.z() > max_height_m)
+      if (cell.count < min_points || !(cell.toward.norm() > 0.0))
         continue;
-      const Eigen::Vector2d point = p.head<2>().cast<double>();
-      const Eigen::Vector2d toward = origin - point;
-      if (!(toward.norm() > 0.0))
-        continue;
-      cells_.emplace(cellKey(point.x(), point.y(), cell_m_), Sample{point, toward.normalized()});
+      const auto inserted = cells_.emplace(cell.key, Sample{cell.first, cell.toward.normalized(), 1});
+      if (!inserted.second)
+        ++inserted.first->second.views;
     }
-  }
 }
 
-std::vector<Eigen::Vector2d> ObstaclePointMap::pointsFacing(const Eigen::Vector2d& centre, double half_width_m) const
+std::vector<Eigen::Vector2d> ObstaclePointMap::pointsFacing(const Eigen::Vector2d& centre, double half_width_m,
+                                                            int min_views) const
 {
   std::vector<Eigen::Vector2d> points;
   for (const auto& cell : cells_)
   {
     const Sample& s = cell.second;
-    if (((s.point - centre).array().abs() <= half_width_m).all() && s.toward_sensor.dot(centre - s.point) > 0.0)
+    if (s.views >= min_views && ((s.point - centre).array().abs() <= half_width_m).all() &&
+        s.toward_sensor.dot(centre - s.point) > 0.0)
       points.push_back(s.point);
   }
   return points;

@@ -111,6 +111,65 @@ Eigen::Vector3d jacobian(const Match& m, const Eigen::Vector2d& rotation_centre)
   return Eigen::Vector3d(m.normal.x(), m.normal.y(), m.normal.dot(Eigen::Vector2d(-arm.y(), arm.x())));
 }
 
+/// A refined pose and its robust cost: the Cauchy loss of every local point, unmatched ones at the match distance.
+struct Refinement
+{
+  Pose2D pose;
+  double cost = 0.0;
+};
+
+double cauchyLoss(double residual_m, double scale_m)
+{
+  return 0.5 * scale_m * scale_m * std::log1p(residual_m * residual_m / (scale_m * scale_m));
+}
+
+/// Gauss-Newton on the point-to-line residuals (iteratively reweighted, Cauchy, annealed). A damping of 1e-6 of the
+/// trace keeps a sliding (rank-deficient) direction from running away; such a registration is rejected
+/// later anyway.
+Refinement refine(const LocalMapRegistrationConfig& config, const mrpt::maps::CSimplePointsMap& map_global,
+                  const std::vector<Eigen::Vector2d>& global, const std::vector<Eigen::Vector2d>& normals,
+                  const std::vector<Eigen::Vector2d>& local, const Pose2D& start)
+{
+  Pose2D pose = start;
+  // The Cauchy scale anneals from the match distance down to robust_scale_m: a start a few centimetres off
+  // must still feel its few decisive partners (door jambs), which a narrow kernel would ignore.
+  double scale_m = config.match_distance_m;
+  for (int it = 0; it < config.refinement_iterations; ++it)
+  {
+    scale_m = std::max(config.robust_scale_m, 0.5 * scale_m);
+    const double c_sqr = scale_m * scale_m;
+    const std::vector<Match> matches = findMatches(map_global, global, normals, local, pose, config.match_distance_m);
+    if (matches.size() < 3)
+      break;
+    const Eigen::Vector2d t(pose.x_m, pose.y_m);
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (const Match& m : matches)
+    {
+      const Eigen::Vector3d J = jacobian(m, t);
+      const double w = 1.0 / (1.0 + m.residual_m * m.residual_m / c_sqr);
+      H += w * J * J.transpose();
+      g += w * J * m.residual_m;
+    }
+    H += 1e-6 * H.trace() * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d delta = -H.ldlt().solve(g);
+    if (!delta.allFinite())
+      break;
+    // First-order update consistent with the Jacobian (the yaw step rotates about t).
+    pose.x_m += delta.x();
+    pose.y_m += delta.y();
+    pose.yaw_rad = wrapAngle(pose.yaw_rad + delta.z());
+    if (delta.head<2>().norm() < 1e-6 && std::abs(delta.z()) < 1e-7)
+      break;
+  }
+  const std::vector<Match> matches = findMatches(map_global, global, normals, local, pose, config.match_distance_m);
+  Refinement result{pose, cauchyLoss(config.match_distance_m, config.robust_scale_m) *
+                              static_cast<double>(local.size() - matches.size())};
+  for (const Match& m : matches)
+    result.cost += cauchyLoss(m.residual_m, config.robust_scale_m);
+  return result;
+}
+
 }  // namespace
 
 std::string LocalMapRegistrationConfig::validate() const
@@ -132,6 +191,8 @@ std::string LocalMapRegistrationConfig::validate() const
     return "normal_neighbours must be at least 3";
   if (refinement_iterations < 0)
     return "refinement_iterations must be non-negative";
+  if (!finitePositive(robust_scale_m))
+    return "robust_scale_m must be positive";
   if (!finitePositive(min_residual_sigma_m))
     return "min_residual_sigma_m must be positive";
   if (!finitePositive(unconstrained_sigma_m))
@@ -225,33 +286,12 @@ RegistrationResult LocalMapRegistration::registerLocalMap(const std::vector<Eige
 
   const std::vector<Eigen::Vector2d> normals = estimateNormals(map_global, global, config_.normal_neighbours);
 
-  // Gauss-Newton on the point-to-line residuals. A damping of 1e-6 of the trace keeps a sliding
-  // (rank-deficient) direction from running away; such a registration is rejected below anyway.
-  for (int it = 0; it < config_.refinement_iterations; ++it)
-  {
-    const std::vector<Match> matches = findMatches(map_global, global, normals, local, pose, config_.match_distance_m);
-    if (matches.size() < 3)
-      break;
-    const Eigen::Vector2d t(pose.x_m, pose.y_m);
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    for (const Match& m : matches)
-    {
-      const Eigen::Vector3d J = jacobian(m, t);
-      H += J * J.transpose();
-      g += J * m.residual_m;
-    }
-    H += 1e-6 * H.trace() * Eigen::Matrix3d::Identity();
-    const Eigen::Vector3d delta = -H.ldlt().solve(g);
-    if (!delta.allFinite())
-      break;
-    // First-order update consistent with the Jacobian (the yaw step rotates about t).
-    pose.x_m += delta.x();
-    pose.y_m += delta.y();
-    pose.yaw_rad = wrapAngle(pose.yaw_rad + delta.z());
-    if (delta.head<2>().norm() < 1e-6 && std::abs(delta.z()) < 1e-7)
-      break;
-  }
+  // Point-to-line refinement from two starts, MRPT's result and the odometry guess; the lower robust cost
+  // wins. Point-to-point ICP can slide along a corridor whose only features are door jambs, while
+  // odometry between two stops is off by centimetres only, inside the refinement's reach.
+  const Refinement from_icp = refine(config_, map_global, global, normals, local, pose);
+  const Refinement from_guess = refine(config_, map_global, global, normals, local, guess_map_local);
+  pose = from_guess.cost < from_icp.cost ? from_guess.pose : from_icp.pose;
   result.pose_map = pose;
   result.correction_m = std::hypot(pose.x_m - guess_map_local.x_m, pose.y_m - guess_map_local.y_m);
   result.correction_rad = std::abs(wrapAngle(pose.yaw_rad - guess_map_local.yaw_rad));
@@ -277,15 +317,21 @@ RegistrationResult LocalMapRegistration::registerLocalMap(const std::vector<Eige
     result.rms_residual_m = std::sqrt(residual_sqr_sum / n);
 
     // Normalised information: rotation about the centroid, yaw scaled to arc length at the RMS radius,
-    // divided by the number of points, so the eigenvalues are dimensionless fractions of points.
+    // weighted as in the refinement and divided by the total weight, so the eigenvalues are dimensionless
+    // fractions of points. A point that does not fit its partner (a gross triangulation error, an unseen
+    // surface near a known one) would otherwise lend its arbitrary normal to a direction nothing constrains.
     Eigen::Matrix3d H_normalised = Eigen::Matrix3d::Zero();
+    double weight_sum = 0.0;
+    const double c_sqr = config_.robust_scale_m * config_.robust_scale_m;
     for (const Match& m : matches)
     {
       Eigen::Vector3d J = jacobian(m, centroid);
       J.z() /= rms_radius_m;
-      H_normalised += J * J.transpose();
+      const double w = 1.0 / (1.0 + m.residual_m * m.residual_m / c_sqr);
+      H_normalised += w * J * J.transpose();
+      weight_sum += w;
     }
-    H_normalised /= n;
+    H_normalised /= weight_sum;
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> normalised(H_normalised);
     result.information_eigenvalues = normalised.eigenvalues();
     result.weakest_direction = normalised.eigenvectors().col(0);

@@ -45,6 +45,8 @@ std::string LocalizerConfig::validate() const
     return "need finite min_obstacle_height_m < max_obstacle_height_m";
   if (!(std::isfinite(scan_cell_m) && scan_cell_m > 0.0))
     return "scan_cell_m must be positive";
+  if (min_cell_points < 1)
+    return "min_cell_points must be at least 1";
   return "";
 }
 
@@ -109,7 +111,8 @@ LocalizationResult Localizer::localize(const std::vector<MapFrame>& frames_local
   result.pose_map_base = result.guess_map_base;
   r.pose_map = result.guess_map_base;
   const std::vector<Eigen::Vector2d> points_local =
-      obstaclePoints2D(frames_local, config_.min_obstacle_height_m, config_.max_obstacle_height_m, config_.scan_cell_m);
+      obstaclePoints2D(frames_local, config_.min_obstacle_height_m, config_.max_obstacle_height_m, config_.scan_cell_m,
+                       static_cast<std::size_t>(config_.min_cell_points));
   result.local_points = points_local.size();
   result.map_points = points_map.size();
 

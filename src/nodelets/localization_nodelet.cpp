@@ -1,5 +1,6 @@
 // Localization nodelet: registers each local map against the global map (core class Localizer: MRPT ICP from
 // the odometry guess, acceptance tests) and broadcasts map -> odom (REP 105).
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -64,10 +65,26 @@ struct GlobalMap
   Pose2D origin;  // pose of the grid's corner cell (0, 0) in the map frame
   double width_m = 0.0, height_m = 0.0;
 
+  nav_msgs::OccupancyGrid::ConstPtr grid;  // the message itself, not a copy
+
   bool contains(double x_m, double y_m) const
   {
     const Pose2D p = composePoses(invertPose(origin), Pose2D{x_m, y_m, 0.0});
     return p.x_m >= 0.0 && p.x_m <= width_m && p.y_m >= 0.0 && p.y_m <= height_m;
+  }
+
+  /// True when the cell containing (x, y) is observed free (0).
+  bool isFree(double x_m, double y_m) const
+  {
+    if (!grid)
+      return false;
+    const Pose2D p = composePoses(invertPose(origin), Pose2D{x_m, y_m, 0.0});
+    const double resolution = grid->info.resolution;
+    const auto col = static_cast<long>(std::floor(p.x_m / resolution));
+    const auto row = static_cast<long>(std::floor(p.y_m / resolution));
+    if (col < 0 || row < 0 || col >= static_cast<long>(grid->info.width) || row >= static_cast<long>(grid->info.height))
+      return false;
+    return grid->data[static_cast<std::size_t>(row) * grid->info.width + static_cast<std::size_t>(col)] == 0;
   }
 };
 }  // namespace
@@ -88,6 +105,7 @@ class LocalizationNodelet : public nodelet::Nodelet
       pnh.param("min_obstacle_height_m", config.min_obstacle_height_m, config.min_obstacle_height_m);
       pnh.param("max_obstacle_height_m", config.max_obstacle_height_m, config.max_obstacle_height_m);
       pnh.param("scan_cell_m", config.scan_cell_m, config.scan_cell_m);
+      pnh.param("min_cell_points", config.min_cell_points, config.min_cell_points);
       pnh.param("map_frame", map_frame_, map_frame_);
       pnh.param("odom_frame", odom_frame_, odom_frame_);
       pnh.param("base_frame", base_frame_, base_frame_);
@@ -96,6 +114,7 @@ class LocalizationNodelet : public nodelet::Nodelet
       pnh.param("transform_tolerance_s", transform_tolerance_s_, transform_tolerance_s_);
       pnh.param("max_points", max_points_, max_points_);
       pnh.param("reference_radius_m", reference_radius_m_, reference_radius_m_);
+      pnh.param("reference_min_views", reference_min_views_, reference_min_views_);
       for (const std::string* frame : {&map_frame_, &odom_frame_, &base_frame_})
         if (frame->empty() || (*frame)[0] == '/')
           throw std::invalid_argument(
@@ -111,6 +130,8 @@ class LocalizationNodelet : public nodelet::Nodelet
         throw std::invalid_argument("~transform_tolerance_s must be zero or positive");
       if (!(std::isfinite(reference_radius_m_) && reference_radius_m_ > 0.0))
         throw std::invalid_argument("~reference_radius_m must be positive");
+      if (reference_min_views_ < 1)
+        throw std::invalid_argument("~reference_min_views must be at least 1");
       if (max_points_ < 1)
         throw std::invalid_argument("~max_points must be at least 1");
       localizer_ = std::make_unique<Localizer>(config);
@@ -185,14 +206,16 @@ class LocalizationNodelet : public nodelet::Nodelet
       const LocalizerConfig& c = localizer_->config();
       const std::vector<MapFrame> frames_map = transformFrames(frames, result.pose_map_base);
       std::lock_guard<std::mutex> lock(map_mutex_);
-      reference_.insert(frames_map, c.min_obstacle_height_m, c.max_obstacle_height_m);
+      reference_.insert(frames_map, c.min_obstacle_height_m, c.max_obstacle_height_m,
+                        static_cast<std::size_t>(c.min_cell_points));
       last_accepted_stamp_ = msg->header.stamp;
     }
     publish(*msg, result);
   }
 
   // The ICP reference around the odometry guess: the registered obstacle points of earlier local maps that
-  // face the guess, or, before there are any, the occupied cells of the `map` topic (e.g. a map made earlier).
+  // face the guess and lie in cells the map does not hold free, or, before there are any, the occupied
+  // cells of the `map` topic (e.g. a map made earlier).
   std::vector<Eigen::Vector2d> referenceNear(const Pose2D& odom_base)
   {
     Pose2D map_from_odom;
@@ -202,7 +225,17 @@ class LocalizationNodelet : public nodelet::Nodelet
     const Eigen::Vector2d radius = Eigen::Vector2d::Constant(reference_radius_m_);
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (!reference_.empty())
-      return reference_.pointsFacing(centre, reference_radius_m_);
+    {
+      // A reference point in a cell the map has since seen free was a wrong stereo match (or moved away).
+      // Cells seen by two views, unless the map is still too young to have enough of them.
+      std::vector<Eigen::Vector2d> points = reference_.pointsFacing(centre, reference_radius_m_, reference_min_views_);
+      if (points.size() < 4 * static_cast<std::size_t>(localizer_->config().registration.min_matched_points))
+        points = reference_.pointsFacing(centre, reference_radius_m_);
+      points.erase(std::remove_if(points.begin(), points.end(),
+                                  [&](const Eigen::Vector2d& p) { return map_.isFree(p.x(), p.y()); }),
+                   points.end());
+      return points;
+    }
     std::vector<Eigen::Vector2d> points;
     for (const Eigen::Vector2d& p : *map_.points)
       if (((p - centre).array().abs() <= radius.array()).all())
@@ -298,6 +331,7 @@ class LocalizationNodelet : public nodelet::Nodelet
         }
     const bool emptied = points->empty();
     map.points = std::move(points);
+    map.grid = msg;
     std::lock_guard<std::mutex> lock(map_mutex_);
     map_ = std::move(map);
     // An empty map newer than our last registration: the mapper was reset, so our reference goes too.
@@ -389,6 +423,10 @@ class LocalizationNodelet : public nodelet::Nodelet
   void tick(const ros::TimerEvent&)
   {
     const ros::Time now = ros::Time::now();
+    // A timer catching up after a jump of simulated time fires several times at one instant; one broadcast
+    // per instant, or tf2 warns of repeated data.
+    if (now == last_tick_)
+      return;
     if (now < last_tick_)
     {
       localizer_->reset();
@@ -461,6 +499,7 @@ class LocalizationNodelet : public nodelet::Nodelet
   double transform_tolerance_s_ = 0.1;
   int max_points_ = 2000000;
   double reference_radius_m_ = 5.0;
+  int reference_min_views_ = 2;
 
   // Threading: the callbacks of the subscriptions and the timer may run concurrently (manager threads), each
   // subscription's one at a time. map_mutex_ guards map_ (the ICP works on a copy of its points pointer, not under

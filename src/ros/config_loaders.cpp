@@ -201,6 +201,7 @@ LocalMapRegistrationConfig loadLocalMapRegistrationConfig(const ros::NodeHandle&
   load(pnh, "match_distance_m", &c.match_distance_m);
   load(pnh, "normal_neighbours", &c.normal_neighbours);
   load(pnh, "refinement_iterations", &c.refinement_iterations);
+  load(pnh, "robust_scale_m", &c.robust_scale_m);
   load(pnh, "min_residual_sigma_m", &c.min_residual_sigma_m);
   load(pnh, "unconstrained_sigma_m", &c.unconstrained_sigma_m);
   load(pnh, "min_goodness", &c.min_goodness);

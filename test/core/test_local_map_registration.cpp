@@ -288,12 +288,13 @@ TEST(LocalMapRegistration, KidnapIsRejected)
 
 TEST(LocalMapRegistration, MostlyUnmappedLocalMapIsRejected)
 {
-  // The local map sees mostly walls the global map does not have: too few correspondences to trust.
+  // The local map sees mostly walls the global map does not have (over 80 % of its points): too few
+  // correspondences to trust.
   Scene scene = roomScene();
   const std::vector<Segment> unmapped = {{Eigen::Vector2d(-9, -6), Eigen::Vector2d(-9, 6)},
                                          {Eigen::Vector2d(-9, 6), Eigen::Vector2d(9, 6)},
                                          {Eigen::Vector2d(9, 6), Eigen::Vector2d(9, -6)}};
-  for (const auto& p : sample(unmapped, 0.03, 0.003, 7))
+  for (const auto& p : sample(unmapped, 0.015, 0.003, 7))
     scene.local.push_back(p);
   const LocalMapRegistration registration{LocalMapRegistrationConfig()};
   const RegistrationResult r = registration.registerLocalMap(scene.global, scene.local, offset(scene.truth, 0.1, 0, 0.05));

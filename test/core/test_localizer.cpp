@@ -148,7 +148,8 @@ TEST(Localizer, FirstLocalMapOfAnEmptyGlobalMapIsABootstrap)
   // Too few points to start a map with.
   std::vector<MapFrame> sparse(1);
   for (int i = 0; i < 10; ++i)
-    sparse[0].points_map.emplace_back(1.0f, 0.1f * static_cast<float>(i), 0.5f);
+    for (float z : {0.5f, 0.6f, 0.7f})  // a stripe's points, enough support per cell
+      sparse[0].points_map.emplace_back(1.0f, 0.1f * static_cast<float>(i), z);
   const LocalizationResult few = localizer.localize(sparse, odom_base, {});
   EXPECT_FALSE(few.registration.accepted);
   EXPECT_NE(few.registration.reason.find("too few"), std::string::npos) << few.registration.reason;

@@ -60,8 +60,13 @@ class LocalizationTest(unittest.TestCase):
         assert_pose_near(self, self.watch.map_from_odom(), INITIAL_POSE, 1e-6, 1e-6, 'map -> odom after bootstrap')
 
     def test_1_registration_corrects_odometry(self):
+        # A map emptied after the bootstrap (the mapper was reset) clears the reference of registered
+        # points, so this registration runs against the occupied cells of the grid published next.
+        self.map_pub.publish(make_grid([]))
+        rospy.sleep(1.0)
         grid = make_grid(room_segments())
         self.map_pub.publish(grid)
+        rospy.sleep(1.0)  # the grid must be there before the local map, or it would bootstrap again
         odom = (2.0, 1.5, 0.3)
         guess = compose(INITIAL_POSE, odom)
         truth = (guess[0] + 0.10, guess[1] - 0.05, guess[2] + 3.0 * DEG)

@@ -11,7 +11,8 @@ import rostest
 from geometry_msgs.msg import Pose2D
 from nav_msgs.srv import GetMap
 
-from route_util import Robot, yaw_of
+from cloud_util import wait_for
+from route_util import Robot
 
 
 class Rejection(unittest.TestCase):
@@ -32,8 +33,7 @@ class Rejection(unittest.TestCase):
             x, y, yaw = robot.true_pose
             teleport = rospy.Publisher('simulator/set_pose', Pose2D, queue_size=1, latch=True)
             teleport.publish(Pose2D(x=x + 1.0, y=y, theta=yaw + math.radians(30.0)))
-            rospy.sleep(1.0)
-            self.assertAlmostEqual(robot.true_pose[0], x + 1.0, delta=0.01)
+            self.assertTrue(wait_for(lambda: abs(robot.true_pose[0] - (x + 1.0)) < 0.01, 10.0), 'set_pose ignored')
         else:
             self.assertTrue(robot.drive_to(1.0, 0.0))
         before = self.map_now()

@@ -32,7 +32,12 @@ struct LocalMapRegistrationConfig
   /// @{
   double match_distance_m = 0.1;   ///< local point matches the nearest global point within this distance [m]
   int normal_neighbours = 8;       ///< global neighbours of the PCA normal of a global point (>= 3)
-  int refinement_iterations = 10;  ///< Gauss-Newton point-to-line steps after ICP (0 = off)
+  int refinement_iterations = 20;  ///< Gauss-Newton point-to-line steps after ICP (0 = off)
+  /// Final scale of the Cauchy weight 1 / (1 + (r / c)^2) of each point-to-line residual r in the
+  /// refinement (it starts at half the match distance and halves each step down to this): true partners
+  /// lie within millimetres, while a surface seen for the first time that happens to lie near a known one
+  /// gives residuals of centimetres and must not pull the pose [m]
+  double robust_scale_m = 0.01;
   double min_residual_sigma_m = 0.005;  ///< floor of the residual sigma that scales the covariance [m]
   /// standard deviation given to a direction the geometry does not constrain (smallest eigenvalue
   /// below min_information_eigenvalue) [m; for yaw: m of arc at the RMS radius of the matched points]

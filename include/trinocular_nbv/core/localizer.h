@@ -26,6 +26,9 @@ struct LocalizerConfig
   double min_obstacle_height_m = 0.05;      ///< lowest z of a point used for registration [m]
   double max_obstacle_height_m = 2.0;       ///< highest z of a point used for registration [m]
   double scan_cell_m = 0.05;                ///< edge of the cells that thin the 2D scan (obstaclePoints2D) [m]
+  /// least points of a scan cell that counts: a surface puts dozens of points into a cell, a wrong stereo
+  /// match scatters single ones (about 1 % of the points, but up to 9 % of the cells)
+  int min_cell_points = 3;
 
   /// @brief Empty when valid, else the reason (including registration.validate()).
   std::string validate() const;
