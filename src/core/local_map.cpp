@@ -1,9 +1,9 @@
 #include "trinocular_nbv/core/local_map.h"
 
-#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace trinocular_nbv
 {
@@ -38,8 +38,8 @@ std::vector<MapFrame> transformFrames(const std::vector<MapFrame>& frames, const
 
 namespace
 {
-/// The in-band obstacle points of frames per cell: the first point, the mean direction toward the sensor
-/// origins that saw it (unit vectors summed), and the count; in the order the cells were first met.
+/// The in-band obstacle points of frames per cell: the first point, the sum of the unit vectors toward the
+/// sensor origins that saw it, and the count; in the order the cells were first met.
 struct Cell
 {
   std::uint64_t key;
@@ -50,13 +50,8 @@ struct Cell
 
 std::vector<Cell> cellsOf(const std::vector<MapFrame>& frames, double min_height_m, double max_height_m, double cell_m)
 {
-  struct Sample
-  {
-    std::uint64_t key;
-    std::size_t order;
-    Eigen::Vector2d point, toward;
-  };
-  std::vector<Sample> samples;
+  std::vector<Cell> cells;
+  std::unordered_map<std::uint64_t, std::size_t> index;
   for (const MapFrame& frame : frames)
   {
     const Eigen::Vector2d origin = frame.sensor_origin_map.head<2>();
@@ -65,29 +60,21 @@ std::vector<Cell> cellsOf(const std::vector<MapFrame>& frames, double min_height
       if (!p.allFinite() || p.z() < min_height_m || p.z() > max_height_m)
         continue;
       const Eigen::Vector2d point = p.head<2>().cast<double>();
-      const Eigen::Vector2d toward = origin - point;
-      samples.push_back({cellKey(point.x(), point.y(), cell_m), samples.size(), point,
-                         toward.norm() > 0.0 ? Eigen::Vector2d(toward.normalized()) : Eigen::Vector2d::Zero()});
+      const Eigen::Vector2d toward =
+          (origin - point).norm() > 0.0 ? Eigen::Vector2d((origin - point).normalized()) : Eigen::Vector2d::Zero();
+      const std::uint64_t key = cellKey(point.x(), point.y(), cell_m);
+      const auto inserted = index.emplace(key, cells.size());
+      if (inserted.second)
+      {
+        cells.push_back(Cell{key, point, toward, 1});
+        continue;
+      }
+      Cell& cell = cells[inserted.first->second];
+      cell.toward += toward;
+      ++cell.count;
     }
   }
-  std::sort(samples.begin(), samples.end(),
-            [](const Sample& a, const Sample& b) { return a.key < b.key || (a.key == b.key && a.order < b.order); });
-  std::vector<std::pair<std::size_t, Cell>> cells;  // (first sample's order, cell)
-  for (std::size_t begin = 0; begin < samples.size();)
-  {
-    std::size_t end = begin;
-    Eigen::Vector2d toward = Eigen::Vector2d::Zero();
-    for (; end < samples.size() && samples[end].key == samples[begin].key; ++end)
-      toward += samples[end].toward;
-    cells.push_back({samples[begin].order, Cell{samples[begin].key, samples[begin].point, toward, end - begin}});
-    begin = end;
-  }
-  std::sort(cells.begin(), cells.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::vector<Cell> out;
-  out.reserve(cells.size());
-  for (auto& c : cells)
-    out.push_back(c.second);
-  return out;
+  return cells;
 }
 }  // namespace
 

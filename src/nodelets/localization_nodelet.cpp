@@ -226,11 +226,11 @@ class LocalizationNodelet : public nodelet::Nodelet
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (!reference_.empty())
     {
-      // A reference point in a cell the map has since seen free was a wrong stereo match (or moved away).
       // Cells seen by two views, unless the map is still too young to have enough of them.
       std::vector<Eigen::Vector2d> points = reference_.pointsFacing(centre, reference_radius_m_, reference_min_views_);
       if (points.size() < 4 * static_cast<std::size_t>(localizer_->config().registration.min_matched_points))
         points = reference_.pointsFacing(centre, reference_radius_m_);
+      // A reference point in a cell the map has since seen free was a wrong stereo match (or moved away).
       points.erase(std::remove_if(points.begin(), points.end(),
                                   [&](const Eigen::Vector2d& p) { return map_.isFree(p.x(), p.y()); }),
                    points.end());
