@@ -60,8 +60,8 @@ unconstrained_sigma_m: 10.0
 
 # Acceptance: a registration failing any of these is rejected (odometry kept, the local map not inserted).
 # Least fraction of local points with an ICP correspondence (MRPT goodness) [0, 1]; low, because every stop
-# of an exploration sees much that is new (the other thresholds decide trust). Default 0.3.
-min_goodness: 0.3
+# of an exploration sees much that is new (the other thresholds decide trust). Default 0.2.
+min_goodness: 0.2
 # Least local points matched within match_distance_m (>= 3); also the least points of a first local map.
 # Default 50.
 min_matched_points: 50

@@ -102,9 +102,12 @@ void ObstaclePointMap::insert(const std::vector<MapFrame>& frames_map, double mi
     {
       if (cell.count < min_points || !(cell.toward.norm() > 0.0))
         continue;
-      const auto inserted = cells_.emplace(cell.key, Sample{cell.first, cell.toward.normalized(), 1});
+      // A cell dense in one view (a surface seen closely, a jamb) counts as confirmed at once: wrong
+      // stereo matches scatter, they do not pile up.
+      const int views = cell.count >= kDenseCellPoints ? 2 : 1;
+      const auto inserted = cells_.emplace(cell.key, Sample{cell.first, cell.toward.normalized(), views});
       if (!inserted.second)
-        ++inserted.first->second.views;
+        inserted.first->second.views += views;
     }
 }
 

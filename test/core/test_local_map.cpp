@@ -77,6 +77,13 @@ TEST(LocalMap, ObstaclePointMapKeepsMeasuredPointsAndCullsSurfacesFacingAway)
   map.insert({north}, 0.05, 2.0);
   EXPECT_EQ(map.pointsFacing(Eigen::Vector2d(0.0, 1.5), 5.0, 2).size(), 21u);
   EXPECT_EQ(map.size(), 42u);
+  // A cell dense in a single view is confirmed at once.
+  MapFrame dense;
+  dense.sensor_origin_map = Eigen::Vector3d(3.0, 2.0, 0.9);
+  for (std::size_t i = 0; i < ObstaclePointMap::kDenseCellPoints; ++i)
+    dense.points_map.emplace_back(3.012f, 0.05f, 0.1f + 0.05f * static_cast<float>(i));
+  map.insert({dense}, 0.05, 2.0);
+  EXPECT_EQ(map.pointsFacing(Eigen::Vector2d(3.0, 0.5), 0.6, 2).size(), 1u);
   map.clear();
   EXPECT_TRUE(map.empty());
   EXPECT_THROW(ObstaclePointMap(0.0), std::invalid_argument);

@@ -59,7 +59,8 @@ public:
 
   /**
    * @brief Adds the obstacle points (z within [min_height_m, max_height_m]) of one local map in the map
-   * frame, view by view: a cell where a view has at least min_points points counts that view; a new cell
+   * frame, view by view: a cell where a view has at least min_points points counts that view (twice with
+   * kDenseCellPoints or more); a new cell
    * takes the view's first point there and its direction toward the view's sensor origin. Cells already
    * present keep their point, so a later registration error cannot move known walls. Non-finite points
    * are skipped.
@@ -73,6 +74,9 @@ public:
    */
   std::vector<Eigen::Vector2d> pointsFacing(const Eigen::Vector2d& centre, double half_width_m,
                                             int min_views = 1) const;
+  /// Points of one view in one cell that count as two views (see insert())
+  static constexpr std::size_t kDenseCellPoints = 20;
+
   std::size_t size() const { return cells_.size(); }
   bool empty() const { return cells_.empty(); }
   void clear() { cells_.clear(); }

@@ -48,7 +48,7 @@ struct LocalMapRegistrationConfig
   /// @{
   /// least fraction of local points with a global correspondence (MRPT goodness) [0, 1]; low, because each
   /// stop of an exploration sees much that is new (the other thresholds decide trust)
-  double min_goodness = 0.3;
+  double min_goodness = 0.2;
   int min_matched_points = 50;  ///< least local points matched within match_distance_m
   double max_correction_m = 0.5;  ///< largest translation from the odometry guess [m]; a 1 m kidnap is refused
   double max_correction_rad = 0.2618;  ///< largest rotation from the odometry guess [rad] (15 deg); 30 deg is refused
