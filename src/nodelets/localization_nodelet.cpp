@@ -45,18 +45,6 @@ void toCovariance6(const Eigen::Matrix3d& planar, boost::array<double, 36>* out)
   (*out)[14] = (*out)[21] = (*out)[28] = kNotEstimatedVariance;
 }
 
-std::string checkPose(const geometry_msgs::Pose& pose)
-{
-  const auto& p = pose.position;
-  const auto& q = pose.orientation;
-  if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(q.x) && std::isfinite(q.y) &&
-        std::isfinite(q.z) && std::isfinite(q.w)))
-    return "pose is not finite";
-  if (std::abs(std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) - 1.0) > 1e-3)
-    return "orientation is not a unit quaternion";
-  return "";
-}
-
 // The `map` topic: the centres of its occupied cells (the ICP reference until this nodelet has registered
 // points of its own), and its extent for the initial pose check.
 struct GlobalMap
@@ -309,7 +297,7 @@ class LocalizationNodelet : public nodelet::Nodelet
       error = std::to_string(msg->data.size()) + " cells for " + std::to_string(info.width) + " x " +
               std::to_string(info.height);
     else
-      error = checkPose(info.origin);
+      error = validatePose(info.origin);
     if (!error.empty())
     {
       NODELET_ERROR_THROTTLE(1.0, "dropped map: bad map: %s", error.c_str());
@@ -352,7 +340,7 @@ class LocalizationNodelet : public nodelet::Nodelet
   void initialPoseCallback(const PoseStamped::ConstPtr& msg)
   {
     const geometry_msgs::Pose& pose = msg->pose.pose;
-    std::string error = checkPose(pose);
+    std::string error = validatePose(pose);
     if (msg->header.frame_id != map_frame_)
       error = "frame '" + msg->header.frame_id + "' is not the map frame '" + map_frame_ + "'";
     for (double v : msg->pose.covariance)

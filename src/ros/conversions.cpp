@@ -436,13 +436,17 @@ std::string validateLocalMap(const LocalMap& msg, std::size_t max_points)
   }
   if (!msg.view_offsets.empty() && msg.view_offsets.front() != 0)
     return "the first view does not start at point 0";
-  const geometry_msgs::Pose& pose = msg.pose;
-  const double values[] = {pose.position.x, pose.position.y, pose.position.z, pose.orientation.x,
-                           pose.orientation.y, pose.orientation.z, pose.orientation.w};
+  return validatePose(msg.pose);
+}
+
+std::string validatePose(const geometry_msgs::Pose& pose)
+{
+  const geometry_msgs::Point& p = pose.position;
+  const geometry_msgs::Quaternion& q = pose.orientation;
+  const double values[] = {p.x, p.y, p.z, q.x, q.y, q.z, q.w};
   if (!allFinite(values, 7))
     return "pose is not finite";
-  const double norm = std::sqrt(pose.orientation.x * pose.orientation.x + pose.orientation.y * pose.orientation.y +
-                                pose.orientation.z * pose.orientation.z + pose.orientation.w * pose.orientation.w);
+  const double norm = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
   if (std::abs(norm - 1.0) > 1e-3)
     return "pose orientation is not a unit quaternion (norm " + std::to_string(norm) + ")";
   return "";

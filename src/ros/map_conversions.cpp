@@ -1,4 +1,5 @@
 #include "trinocular_nbv/ros/map_conversions.h"
+#include "trinocular_nbv/ros/conversions.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,16 +12,7 @@ std::string validateRegistrationReport(const RegistrationReport& report, const s
 {
   if (report.header.frame_id != map_frame)
     return "frame '" + report.header.frame_id + "' is not the map frame '" + map_frame + "'";
-  const geometry_msgs::Pose& p = report.pose.pose;
-  for (const double v :
-       {p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w})
-    if (!std::isfinite(v))
-      return "pose is not finite";
-  const double norm = std::sqrt(p.orientation.x * p.orientation.x + p.orientation.y * p.orientation.y +
-                                p.orientation.z * p.orientation.z + p.orientation.w * p.orientation.w);
-  if (std::abs(norm - 1.0) > 1e-3)
-    return "pose orientation is not a unit quaternion (norm " + std::to_string(norm) + ")";
-  return "";
+  return validatePose(report.pose.pose);
 }
 
 void toMsg(const OccupancyMapper& mapper, nav_msgs::OccupancyGrid* msg)

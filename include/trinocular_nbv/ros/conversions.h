@@ -101,6 +101,9 @@ std::string validateLocalMap(const LocalMap& msg, std::size_t max_points);
  */
 void fromMsg(const LocalMap& msg, std::vector<MapFrame>* frames_local, std::size_t* non_finite);
 
+/// @brief Empty when every value of the pose is finite and its orientation a unit quaternion, else the reason.
+std::string validatePose(const geometry_msgs::Pose& pose);
+
 /// @brief The planar part of a pose: x, y and the yaw of its quaternion.
 Pose2D toPose2D(const geometry_msgs::Pose& pose);
 /// @brief A pose on the floor (z = 0) from a planar one.
