@@ -15,8 +15,8 @@ endif()
 # One list for find_package and catkin_package.
 set(CATKIN_DEPS
   roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs rosgraph_msgs
-  message_filters tf2 tf2_ros tf2_eigen diagnostic_updater urdf nav_msgs map_msgs visualization_msgs
-  actionlib actionlib_msgs std_srvs)
+  message_filters tf2 tf2_ros tf2_eigen tf2_geometry_msgs diagnostic_updater urdf nav_msgs map_msgs visualization_msgs
+  actionlib actionlib_msgs std_srvs dynamic_reconfigure move_base_msgs)
 
 find_package(catkin REQUIRED COMPONENTS ${CATKIN_DEPS} message_generation)
 find_package(Eigen3 REQUIRED)
@@ -27,10 +27,12 @@ find_package(mrpt-maps REQUIRED)
 find_package(mrpt-slam REQUIRED)
 find_package(octomap REQUIRED)
 
-add_message_files(FILES ProjectorInfo.msg LocalMap.msg RegistrationReport.msg)
-add_service_files(FILES SaveMap.srv)
+add_message_files(FILES ProjectorInfo.msg LocalMap.msg RegistrationReport.msg ViewCandidate.msg
+  ViewCandidateArray.msg)
+add_service_files(FILES SaveMap.srv PlanView.srv)
 add_action_files(FILES AcquireView.action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs actionlib_msgs)
+generate_dynamic_reconfigure_options(cfg/Planner.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -58,7 +60,12 @@ add_library(trinocular_nbv_core
   src/core/localizer.cpp
   src/core/voxel_mapper.cpp
   src/core/diff_drive_base.cpp
-  src/core/view_sweep.cpp)
+  src/core/view_sweep.cpp
+  src/core/view_decision.cpp
+  src/core/grid_navigation.cpp
+  src/core/candidate_generator.cpp
+  src/core/view_predictor.cpp
+  src/core/next_view_planner.cpp)
 target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp mrpt::maps mrpt::slam
   ${OCTOMAP_LIBRARIES})
 
@@ -67,9 +74,11 @@ add_library(trinocular_nbv_ros
   src/ros/conversions.cpp
   src/ros/config_loaders.cpp
   src/ros/map_conversions.cpp
+  src/ros/planner_conversions.cpp
   src/ros/input_health.cpp)
 target_link_libraries(trinocular_nbv_ros trinocular_nbv_core ${catkin_LIBRARIES})
-add_dependencies(trinocular_nbv_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+add_dependencies(trinocular_nbv_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
+  ${catkin_EXPORTED_TARGETS})
 
 # Nodelet plugins, one library per part of the pipeline (each named in nodelet_plugins.xml).
 add_library(trinocular_nbv_nodelets
@@ -78,7 +87,7 @@ add_library(trinocular_nbv_nodelets
   src/nodelets/cloud_filter_nodelet.cpp)
 target_link_libraries(trinocular_nbv_nodelets trinocular_nbv_ros ${catkin_LIBRARIES})
 set(NODELET_LIBRARIES trinocular_nbv_nodelets)
-foreach(part view_acquisition localization mapping)
+foreach(part view_acquisition localization mapping planner)
   add_library(trinocular_nbv_${part} src/nodelets/${part}_nodelet.cpp)
   target_link_libraries(trinocular_nbv_${part} trinocular_nbv_ros ${catkin_LIBRARIES})
   list(APPEND NODELET_LIBRARIES trinocular_nbv_${part})
@@ -111,7 +120,8 @@ if(CATKIN_ENABLE_TESTING)
 
   foreach(name world world_raycaster pan_tilt_head trinocular_simulator stripe_detector
                stripe_triangulator cloud_filter occupancy_mapper local_map_registration voxel_mapper diff_drive_base
-               local_map view_sweep localizer)
+               local_map view_sweep localizer view_decision grid_navigation candidate_generator view_predictor
+               next_view_planner)
     catkin_add_gtest(test_${name} test/core/test_${name}.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     target_link_libraries(test_${name} trinocular_nbv_core GTest::gtest_main)
   endforeach()
@@ -127,7 +137,7 @@ if(CATKIN_ENABLE_TESTING)
 
   foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz
           view_acquisition bad_input_acquisition mapping bad_input_mapping sim_base localization
-          bad_input_localization rejection_kidnap rejection_featureless)
+          bad_input_localization rejection_kidnap rejection_featureless planner)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

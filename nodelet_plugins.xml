@@ -47,4 +47,12 @@
     </description>
   </class>
 </library>
+<library path="lib/libtrinocular_nbv_planner">
+  <class name="trinocular_nbv/planner" type="trinocular_nbv::PlannerNodelet" base_class_type="nodelet::Nodelet">
+    <description>
+      The next-view planner: from map (and map_updates), the robot pose in tf and a target, plans on ~plan;
+      publishes ~goal, ~pan_command, ~candidates (ViewCandidateArray), ~markers and ~status.
+    </description>
+  </class>
+</library>
 </class_libraries>

@@ -24,6 +24,7 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
+  <depend>tf2_geometry_msgs</depend>
   <depend>diagnostic_updater</depend>
   <depend>urdf</depend>
   <depend>nav_msgs</depend>
@@ -32,6 +33,8 @@
   <depend>actionlib</depend>
   <depend>actionlib_msgs</depend>
   <depend>std_srvs</depend>
+  <depend>dynamic_reconfigure</depend>
+  <depend>move_base_msgs</depend>
   <depend>eigen</depend>
   <depend>libpcl-all-dev</depend>
   <depend>libopencv-dev</depend>

@@ -43,3 +43,10 @@ continuity_rows: 2
 continuity_column_px: 2.0
 # Largest depth difference of a supporting pair, as a fraction of the pair's depth. Default 0.03.
 continuity_depth_fraction: 0.03
+# Surface check: a point is kept only when the point beside it in the left image (nearest left or right,
+# in its row or the next) lit by the adjacent stripe lies within this fraction of its depth. Wrong pairs
+# forming a continuous stripe of their own lie at another stripe plane's depth and fail it (0.2 passes
+# adjacent stripes on a surface at up to 80 deg incidence). In the simulated office such pairs are 0.05 to
+# 0.14 % of the points, and the check removes them all, but it also drops surfaces lit by one stripe only,
+# door jambs seen from a few metres, which localization in a corridor depends on. 0 turns it off. Default 0.
+neighbour_depth_fraction: 0.0

@@ -1,5 +1,6 @@
 <!-- Mapping and localization on top of the simulated sensing chain, all in one nodelet manager:
-     view acquisition (the AcquireView action), ICP localization and the grid and voxel maps.
+     view acquisition (the AcquireView action), ICP localization, the grid and voxel maps and the
+     next-view planner (call planner/plan).
      Drive the base with cmd_vel, then call acquire_view at each stop. -->
 <launch>
   <arg name="world" default="$(find trinocular_nbv)/worlds/office.yaml"/>
@@ -24,6 +25,9 @@
     <arg name="manager" value="$(arg manager)"/>
   </include>
   <include file="$(find trinocular_nbv)/launch/mapping.launch">
+    <arg name="manager" value="$(arg manager)"/>
+  </include>
+  <include file="$(find trinocular_nbv)/launch/planner.launch">
     <arg name="manager" value="$(arg manager)"/>
   </include>
 

@@ -176,6 +176,50 @@ std::vector<bool> supportedCandidates(const std::vector<Candidate>& candidates, 
   return supported;
 }
 
+/**
+ * Marks the matches (indices into candidates) that have, among the matches of their own row and the rows
+ * next to it, a nearest neighbour to the left or right in the left image lit by the adjacent stripe and
+ * within depth_fraction of their depth.
+ */
+std::vector<bool> onSurface(const std::vector<Candidate>& candidates, const std::vector<int>& matches,
+                            double depth_fraction)
+{
+  std::vector<int> order(matches);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return candidates[a].row != candidates[b].row ? candidates[a].row < candidates[b].row
+                                                  : candidates[a].u_left < candidates[b].u_left;
+  });
+  std::vector<bool> on_surface(candidates.size(), false);
+  const auto agrees = [&](const Candidate& own, int other) {
+    const Candidate& c = candidates[other];
+    return std::abs(static_cast<int>(c.stripe) - static_cast<int>(own.stripe)) == 1 &&
+           std::abs(c.point_m.z() - own.point_m.z()) <= depth_fraction * own.point_m.z();
+  };
+  for (int m : matches)
+  {
+    const Candidate& own = candidates[m];
+    for (int dr = -1; dr <= 1 && !on_surface[m]; ++dr)
+    {
+      const int row = own.row + dr;
+      const auto row_lo = std::lower_bound(order.begin(), order.end(), row,
+                                           [&](int o, int r) { return candidates[o].row < r; });
+      const auto row_hi = std::upper_bound(row_lo, order.end(), row,
+                                           [&](int r, int o) { return r < candidates[o].row; });
+      // First match at or right of the column; in the own row that is the match itself.
+      auto right = std::lower_bound(row_lo, row_hi, own.u_left,
+                                    [&](int o, float u) { return candidates[o].u_left < u; });
+      if (right != row_hi && *right == m)
+      {
+        ++right;
+      }
+      const bool left_agrees = right != row_lo && *(right - 1) != m && agrees(own, *(right - 1));
+      const bool right_agrees = right != row_hi && agrees(own, *right);
+      on_surface[m] = left_agrees || right_agrees;
+    }
+  }
+  return on_surface;
+}
+
 }  // namespace
 
 StripeTriangulator::StripeTriangulator(const StereoCalibration& stereo, const ProjectorCalibration& projector,
@@ -209,10 +253,12 @@ StripeTriangulator::StripeTriangulator(const StereoCalibration& stereo, const Pr
   }
   if (config_.continuity_rows < 0 || !(config_.continuity_column_px > 0.0) ||
       !std::isfinite(config_.continuity_column_px) || !(config_.continuity_depth_fraction > 0.0) ||
-      !std::isfinite(config_.continuity_depth_fraction))
+      !std::isfinite(config_.continuity_depth_fraction) || !(config_.neighbour_depth_fraction >= 0.0) ||
+      !std::isfinite(config_.neighbour_depth_fraction))
   {
     throw std::invalid_argument("StripeTriangulator: impossible continuity config (need continuity_rows >= 0, "
-                                "continuity_column_px > 0, continuity_depth_fraction > 0, all finite)");
+                                "continuity_column_px > 0, continuity_depth_fraction > 0, "
+                                "neighbour_depth_fraction >= 0, all finite)");
   }
 }
 
@@ -381,20 +427,32 @@ void StripeTriangulator::triangulate(const std::vector<StripePeak>& left_peaks,
     }
   }
 
-  std::vector<bool> stripe_seen(stripes.size(), false);
+  std::vector<int> matches;
   for (std::size_t i = 0; i < left.size(); ++i)
   {
-    if (claim[i] < 0)
-    {
-      continue;
-    }
-    const Candidate& match = candidates[static_cast<std::size_t>(claim[i])];
     // A right peak that two left peaks claim is evidence that at least one match is wrong: drop both.
-    if (claims_on_right[static_cast<std::size_t>(match.right)] > 1)
+    if (claim[i] >= 0 && claims_on_right[static_cast<std::size_t>(candidates[claim[i]].right)] > 1)
     {
       ++counts.ambiguous_peaks;
+    }
+    else if (claim[i] >= 0)
+    {
+      matches.push_back(claim[i]);
+    }
+  }
+  const bool check_surface = config_.neighbour_depth_fraction > 0.0;
+  const std::vector<bool> on_surface =
+      check_surface ? onSurface(candidates, matches, config_.neighbour_depth_fraction) : std::vector<bool>();
+
+  std::vector<bool> stripe_seen(stripes.size(), false);
+  for (int m : matches)
+  {
+    if (check_surface && !on_surface[static_cast<std::size_t>(m)])
+    {
+      ++counts.off_surface;
       continue;
     }
+    const Candidate& match = candidates[static_cast<std::size_t>(m)];
     TriangulatedPoint out;
     out.point_m = match.point_m.cast<float>();
     out.stripe = match.stripe;

@@ -264,6 +264,7 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
     status.add("rejected pairs", last_stats_.rejected_pairs);
     status.add("ambiguous peaks", last_stats_.ambiguous_peaks);
     status.add("isolated peaks", last_stats_.isolated_peaks);
+    status.add("off-surface matches", last_stats_.off_surface);
     status.add("left images received", left_images_);
     status.add("synchronized pairs", synchronized_pairs_);
   }

@@ -1,6 +1,8 @@
 #include "trinocular_nbv/ros/config_loaders.h"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -98,6 +100,7 @@ StripeTriangulatorConfig loadStripeTriangulatorConfig(const ros::NodeHandle& pnh
   load(pnh, "continuity_rows", &c.continuity_rows);
   load(pnh, "continuity_column_px", &c.continuity_column_px);
   load(pnh, "continuity_depth_fraction", &c.continuity_depth_fraction);
+  load(pnh, "neighbour_depth_fraction", &c.neighbour_depth_fraction);
   requirePositive(c.stripe_tolerance_px, "stripe_tolerance_px");
   requirePositive(c.row_tolerance_px, "row_tolerance_px");
   requirePositive(c.min_range_m, "min_range_m");
@@ -105,6 +108,7 @@ StripeTriangulatorConfig loadStripeTriangulatorConfig(const ros::NodeHandle& pnh
   require(c.continuity_rows >= 0, "continuity_rows", "must be zero (check off) or positive");
   requirePositive(c.continuity_column_px, "continuity_column_px");
   requirePositive(c.continuity_depth_fraction, "continuity_depth_fraction");
+  requireNonNegative(c.neighbour_depth_fraction, "neighbour_depth_fraction");
   return c;
 }
 
@@ -303,6 +307,73 @@ HeadKinematics headKinematicsFromUrdf(const std::string& urdf_xml)
   head.T_tilt_right = fixedChain(model, tilt->child_link_name, "right_camera_optical_frame");
   head.T_tilt_projector = fixedChain(model, tilt->child_link_name, "projector_optical_frame");
   return head;
+}
+
+NextViewPlannerConfig loadNextViewPlannerConfig(const ros::NodeHandle& pnh)
+{
+  NextViewPlannerConfig c;
+  ViewDecisionConfig& d = c.decision;
+  std::string strategy = toString(d.strategy);
+  load(pnh, "strategy", &strategy);
+  const std::optional<DecisionStrategy> parsed = strategyFromString(strategy);
+  require(parsed.has_value(), "strategy", "must be fuzzy, nearest_frontier or gain_distance, got '" + strategy + "'");
+  d.strategy = *parsed;
+  load(pnh, "w1", &d.w1);
+  load(pnh, "w2", &d.w2);
+  load(pnh, "c1", &d.c1);
+  load(pnh, "c2", &d.c2);
+  load(pnh, "d1", &d.d1);
+  load(pnh, "d2", &d.d2);
+  load(pnh, "lambda_per_m", &d.lambda_per_m);
+  load(pnh, "potential_scale_per_m", &d.potential_scale_per_m);
+  load(pnh, "gain_scale_per_cell", &d.gain_scale_per_cell);
+  load(pnh, "max_consistency_ratio", &d.max_consistency_ratio);
+  std::vector<double> pairwise;
+  load(pnh, "pairwise_comparison", &pairwise);
+  if (!pairwise.empty())
+  {
+    require(pairwise.size() == 4, "pairwise_comparison", "needs the 2x2 matrix row by row (4 values)");
+    Eigen::MatrixXd m(2, 2);
+    m << pairwise[0], pairwise[1], pairwise[2], pairwise[3];
+    const AhpResult ahp = ahpWeights(m, d.max_consistency_ratio);
+    require(ahp.valid, "pairwise_comparison", ahp.reason);
+    d.pairwise_comparison = m;
+  }
+
+  GridNavigatorConfig& n = c.navigation;
+  load(pnh, "robot_radius_m", &n.robot_radius_m);
+  load(pnh, "clearance_m", &n.clearance_m);
+  load(pnh, "max_shift_m", &n.max_shift_m);
+  load(pnh, "shift_step_m", &n.shift_step_m);
+
+  ViewPredictorConfig& v = c.prediction;
+  load(pnh, "max_range_m", &v.max_range_m);
+  load(pnh, "min_range_m", &v.min_range_m);
+  load(pnh, "fov_rad", &v.fov_rad);
+  load(pnh, "pan_half_range_rad", &v.pan_half_range_rad);
+  load(pnh, "coarsening", &v.coarsening);
+
+  CandidateGeneratorConfig& g = c.generation;
+  g.max_range_m = v.max_range_m;
+  g.fov_rad = std::min(2.0 * M_PI, v.fov_rad + 2.0 * v.pan_half_range_rad);
+  load(pnh, "min_segment_cells", &g.min_segment_cells);
+  load(pnh, "max_segment_extent_m", &g.max_segment_extent_m);
+  load(pnh, "standoff_distances_m", &g.standoff_distances_m);
+  load(pnh, "min_line_length_m", &g.min_line_length_m);
+  load(pnh, "min_line_angle_rad", &g.min_line_angle_rad);
+  load(pnh, "min_visible_length_m", &g.min_visible_length_m);
+  load(pnh, "corner_standoff_distances_m", &g.corner_standoff_distances_m);
+  load(pnh, "lattice_spacing_m", &g.lattice_spacing_m);
+  load(pnh, "lattice_radius_m", &g.lattice_radius_m);
+  load(pnh, "max_localization_candidates", &g.max_localization_candidates);
+
+  load(pnh, "min_gain_cells", &c.min_gain_cells);
+  load(pnh, "heading_step_rad", &c.heading_step_rad);
+  load(pnh, "heading_tries", &c.heading_tries);
+  const std::string reason = c.validate();
+  if (!reason.empty())
+    throw std::invalid_argument("planner parameters: " + reason);
+  return c;
 }
 
 }  // namespace trinocular_nbv

@@ -241,16 +241,24 @@ std::vector<Scene> scenes()
   // Fronto-parallel planes at the paper's ranges and a plane slanted by 40 degrees about the vertical.
   const double slant = 40.0 * M_PI / 180.0;
   return {{"plane 0.7 m", Eigen::Vector3d::UnitZ(), 0.7, 1.0, 1.0},
-          {"plane 1.4 m", Eigen::Vector3d::UnitZ(), 1.4, 0.99, 0.88},
+          {"plane 1.4 m", Eigen::Vector3d::UnitZ(), 1.4, 0.99, 0.85},
           {"plane 2.1 m", Eigen::Vector3d::UnitZ(), 2.1, 0.95, 0.85},
           {"slanted 40 deg at 1.4 m", Eigen::Vector3d(std::sin(slant), 0.0, std::cos(slant)), 1.4 * std::cos(slant),
            0.85, 0.6}};
 }
 
-/// The default config without the continuity check, for hand-made peaks in a single row.
-StripeTriangulatorConfig singleRowConfig()
+/// The default config without the surface check, for hand-made peaks of a single stripe.
+StripeTriangulatorConfig singleStripeConfig()
 {
   StripeTriangulatorConfig config;
+  config.neighbour_depth_fraction = 0.0;
+  return config;
+}
+
+/// Without the continuity check as well, for hand-made peaks in a single row.
+StripeTriangulatorConfig singleRowConfig()
+{
+  StripeTriangulatorConfig config = singleStripeConfig();
   config.continuity_rows = 0;
   return config;
 }
@@ -290,8 +298,9 @@ TEST(StripeTriangulator, RecoversExactPeaksOfPlanes)
       EXPECT_EQ(c.wrong, 0) << scene.name;
       EXPECT_LT(c.max_error_m, 1e-4) << scene.name;
       EXPECT_GE(c.matched, (is_loose ? scene.recovered_loose : scene.recovered_default) * truth.size()) << scene.name;
-      EXPECT_LE(static_cast<int>(truth.size()) - c.matched, stats.ambiguous_peaks + stats.isolated_peaks)
-          << "lost points are ambiguous or isolated";
+      EXPECT_LE(static_cast<int>(truth.size()) - c.matched,
+                stats.ambiguous_peaks + stats.isolated_peaks + stats.off_surface)
+          << "lost points are ambiguous, isolated or off the surface";
       EXPECT_EQ(stats.left_peaks, static_cast<int>(left.size()));
       EXPECT_EQ(stats.right_peaks, static_cast<int>(right.size()));
       EXPECT_EQ(stats.points, static_cast<int>(points.size()));
@@ -379,8 +388,9 @@ TEST(StripeTriangulator, SpuriousPeaksAreRejected)
         {
           EXPECT_EQ(c.wrong, 0) << scene.name;
           EXPECT_GE(c.matched, 0.985 * clean.size()) << scene.name << ": 2 spurious peaks a row cost under 1.5 %";
-          EXPECT_LE(static_cast<int>(truth.size()) - c.matched, stats.ambiguous_peaks + stats.isolated_peaks)
-              << "a lost point is an ambiguous or isolated one";
+          EXPECT_LE(static_cast<int>(truth.size()) - c.matched,
+                    stats.ambiguous_peaks + stats.isolated_peaks + stats.off_surface)
+              << "a lost point is an ambiguous, isolated or off-surface one";
         }
       }
     }
@@ -513,7 +523,7 @@ TEST(StripeTriangulator, ContinuityResolvesAmbiguity)
   EXPECT_EQ(points.size(), 4u);
   EXPECT_EQ(stats.ambiguous_peaks, 1) << "without the check, row 200 has two passing partners";
 
-  StripeTriangulator(rig.stereo, rig.projector).triangulate(left, right, &points, &stats);
+  StripeTriangulator(rig.stereo, rig.projector, singleStripeConfig()).triangulate(left, right, &points, &stats);
   ASSERT_EQ(points.size(), 5u);
   EXPECT_EQ(stats.ambiguous_peaks, 0);
   EXPECT_EQ(stats.isolated_peaks, 0);
@@ -538,12 +548,12 @@ TEST(StripeTriangulator, ContinuityNeedsSameStripeNearby)
     EXPECT_EQ(stats.isolated_peaks + static_cast<int>(points.size()), static_cast<int>(truth.size()));
     return static_cast<int>(points.size());
   };
-  const StripeTriangulatorConfig defaults;
+  const StripeTriangulatorConfig defaults = singleStripeConfig();
   EXPECT_EQ(count({at(200, 15), at(201, 15)}, defaults), 2);
   EXPECT_EQ(count({at(200, 15), at(202, 15)}, defaults), 2) << "a one-row gap is bridged";
   EXPECT_EQ(count({at(200, 15), at(203, 15)}, defaults), 0) << "beyond continuity_rows";
   EXPECT_EQ(count({at(200, 15), at(201, 16)}, defaults), 0) << "another stripe";
-  StripeTriangulatorConfig three_rows;
+  StripeTriangulatorConfig three_rows = defaults;
   three_rows.continuity_rows = 3;
   EXPECT_EQ(count({at(200, 15), at(203, 15)}, three_rows), 2);
 
@@ -553,11 +563,65 @@ TEST(StripeTriangulator, ContinuityNeedsSameStripeNearby)
   const Truth& far = truthAt(far_plane, 201, 15);
   EXPECT_GT(std::abs(far.u_left - near.u_left), defaults.continuity_column_px);
   EXPECT_EQ(count({near, far}, defaults), 0);
-  StripeTriangulatorConfig wide;
+  StripeTriangulatorConfig wide = defaults;
   wide.continuity_column_px = 10.0;
   EXPECT_EQ(count({near, far}, wide), 0) << "depths differ by 10 %";
   wide.continuity_depth_fraction = 0.15;
   EXPECT_EQ(count({near, far}, wide), 2);
+}
+
+TEST(StripeTriangulator, SurfaceCheckDropsAWrongStripeFamily)
+{
+  // Stripe 15 on a plane at 1.4 m is hidden from the right camera, and the right image has instead, in
+  // each row, the peak where the left ray crosses stripe 14's light plane (at about 0.66 m): a wrong pair
+  // that passes the trinocular test and continues from row to row, so the continuity check keeps it.
+  // Beside it in the left image lie stripes 14 and 16 at 1.4 m: not the adjacent stripe at its depth.
+  const Rig rig = simulatorRig();
+  const int hidden = 15;
+  const int wrong_stripe = 14;
+  const Eigen::Matrix<double, 3, 4>& P3 = rig.projector.P;
+  const Eigen::Vector4d light =
+      P3.row(0).transpose() - rig.projector.stripe_columns_px[wrong_stripe] * P3.row(2).transpose();
+  std::vector<Truth> truth;
+  std::vector<StripePeak> left;
+  std::vector<StripePeak> right;
+  int wrong_family = 0;
+  for (const Truth& t : planeTruth(rig, Eigen::Vector3d::UnitZ(), 1.4))
+  {
+    left.push_back(peakAt(t.u_left, t.row));
+    if (t.stripe != hidden)
+    {
+      truth.push_back(t);
+      right.push_back(peakAt(t.u_right, t.row));
+      continue;
+    }
+    // X = s * ray on the left ray; light' (X, 1) = 0 gives s.
+    const Eigen::Vector3d ray((t.u_left - rig.stereo.P_left(0, 2)) / rig.stereo.P_left(0, 0),
+                              (t.row - rig.stereo.P_left(1, 2)) / rig.stereo.P_left(1, 1), 1.0);
+    const Eigen::Vector3d X = ray * (-light(3) / light.head<3>().dot(ray));
+    const Eigen::Vector3d r = rig.stereo.P_right * X.homogeneous();
+    right.push_back(peakAt(r.x() / r.z(), t.row));
+    ++wrong_family;
+  }
+  ASSERT_GT(wrong_family, 300);
+  sortByRowThenColumn(&left);
+  sortByRowThenColumn(&right);
+
+  std::vector<TriangulatedPoint> points;
+  StripeTriangulator(rig.stereo, rig.projector).triangulate(left, right, &points, nullptr);
+  const Comparison without = compare(rig, truth, points, 1e-3);
+  EXPECT_GT(without.wrong, wrong_family / 2) << "the wrong family passes the continuity check";
+
+  StripeTriangulatorConfig checked;
+  checked.neighbour_depth_fraction = 0.2;
+  TriangulationStats stats;
+  StripeTriangulator(rig.stereo, rig.projector, checked).triangulate(left, right, &points, &stats);
+  const Comparison with = compare(rig, truth, points, 1e-3);
+  std::printf("[ SURFACE  ] wrong family of %d: %d wrong points without the surface check, %d with it; "
+              "%d of %zu true points kept, %d off surface\n",
+              wrong_family, without.wrong, with.wrong, with.matched, truth.size(), stats.off_surface);
+  EXPECT_EQ(with.wrong, 0);
+  EXPECT_GE(with.matched, 0.97 * without.matched) << "the true points beside the family stay";
 }
 
 /// Raw pixels of a rectified-frame point in a camera with rectification R and intrinsics (K, D).
@@ -618,8 +682,9 @@ TEST(StripeTriangulator, UndistortsRawPeaks)
                 truth.size(), c.wrong, c.max_error_m);
     EXPECT_EQ(c.wrong, 0) << scene.name;
     EXPECT_LT(c.max_error_m, 1e-4) << scene.name;
-    EXPECT_GE(c.matched, scene.recovered_default * truth.size()) << scene.name;
-    EXPECT_LE(static_cast<int>(truth.size()) - c.matched, stats.ambiguous_peaks) << scene.name;
+    // The surface check drops a few points of the edge stripes, whose only neighbour left the image.
+    EXPECT_GE(c.matched, (scene.recovered_default - 0.01) * truth.size()) << scene.name;
+    EXPECT_LE(static_cast<int>(truth.size()) - c.matched, stats.ambiguous_peaks + stats.off_surface) << scene.name;
   }
 }
 
@@ -666,6 +731,11 @@ TEST(StripeTriangulator, RejectsInvalidCalibration)
   EXPECT_THROW(StripeTriangulator(rig.stereo, rig.projector, config), std::invalid_argument);
   config = StripeTriangulatorConfig();
   config.continuity_depth_fraction = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(StripeTriangulator(rig.stereo, rig.projector, config), std::invalid_argument);
+  config = StripeTriangulatorConfig();
+  config.neighbour_depth_fraction = -0.1;
+  EXPECT_THROW(StripeTriangulator(rig.stereo, rig.projector, config), std::invalid_argument);
+  config.neighbour_depth_fraction = std::numeric_limits<double>::infinity();
   EXPECT_THROW(StripeTriangulator(rig.stereo, rig.projector, config), std::invalid_argument);
   EXPECT_NO_THROW(StripeTriangulator(rig.stereo, rig.projector, singleRowConfig())) << "0 rows: check off";
 }

@@ -11,7 +11,8 @@ def load_world(path):
 
 
 def solids(world):
-    """Every solid footprint as an (n, 2) array: one rectangle per wall segment, and the obstacles."""
+    """Every solid footprint as an (n, 2) array: one rectangle per wall segment, extended by half the
+    thickness beyond both ends as the simulator renders it, and the obstacles."""
     polygons = []
     for wall in world.get('walls', []):
         half = 0.5 * wall.get('thickness', 0.1)
@@ -19,6 +20,7 @@ def solids(world):
         for a, b in zip(points[:-1], points[1:]):
             direction = (b - a) / np.linalg.norm(b - a)
             normal = np.array([-direction[1], direction[0]]) * half
+            a, b = a - direction * half, b + direction * half
             polygons.append(np.array([a + normal, b + normal, b - normal, a - normal]))
     for obstacle in world.get('obstacles', []):
         polygons.append(np.array(obstacle['points'], dtype=float))

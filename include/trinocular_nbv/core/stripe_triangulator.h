@@ -28,6 +28,7 @@ struct TriangulationStats
   int rejected_pairs = 0;    ///< candidate pairs refused by the trinocular test
   int ambiguous_peaks = 0;   ///< left peaks with several (supported) passing pairs, or sharing their right peak
   int isolated_peaks = 0;    ///< left peaks with passing pairs, none supported by stripe continuity
+  int off_surface = 0;       ///< matches dropped by the surface check
   int points = 0;            ///< points produced
   int stripes_found = 0;     ///< distinct stripe indices among the points
 };
@@ -44,6 +45,10 @@ struct StripeTriangulatorConfig
   int continuity_rows = 2;
   double continuity_column_px = 2.0;        ///< largest left column difference of a supporting match [px]
   double continuity_depth_fraction = 0.03;  ///< largest depth difference of a supporting match, of the depth
+  /// Surface check: largest depth difference to a point of an adjacent stripe beside it, as a fraction of
+  /// the depth (0.2 passes adjacent stripes 1.6 deg apart on a surface at 80 deg incidence); 0, the default,
+  /// turns the check off: it also drops surfaces lit by a single stripe, such as door jambs seen from afar.
+  double neighbour_depth_fraction = 0.0;
 };
 
 /**
@@ -63,6 +68,13 @@ struct StripeTriangulatorConfig
  * ambiguous, with none isolated, and dropped; as the true chain is supported and a stray wrong pair is
  * not, the check also settles ambiguities. Wrong pairs forming a continuous family of their own (on some
  * slanted surfaces) pass it. Two left peaks claiming one right peak are both dropped.
+ *
+ * Such a family is caught across the stripes: on a surface, the point beside a true point in the left
+ * image (the nearest to its left or right, in its row or the next) lit by the adjacent stripe lies at a
+ * similar depth. A wrong pair's depth is where another stripe plane crosses the left ray, far from its
+ * neighbours', so a point is kept only when such a neighbour lies within neighbour_depth_fraction of its
+ * depth. This drops points of a single
+ * lit stripe (an object narrower than the stripe spacing, a frame's edge stripe alone on a surface).
  *
  * Raw peaks are rectified with cv::undistortPoints (the peaks, never the images) when a camera's raw
  * pixels differ from its rectified ones (distortion, a rectifying rotation, or K other than P);

@@ -5,6 +5,7 @@
 #include "trinocular_nbv/core/cloud_filter.h"
 #include "trinocular_nbv/core/diff_drive_base.h"
 #include "trinocular_nbv/core/local_map_registration.h"
+#include "trinocular_nbv/core/next_view_planner.h"
 #include "trinocular_nbv/core/occupancy_mapper.h"
 #include "trinocular_nbv/core/pan_tilt_head.h"
 #include "trinocular_nbv/core/stripe_detector.h"
@@ -49,5 +50,10 @@ HeadKinematics headKinematicsFromUrdf(const std::string& urdf_xml);
 /// @brief Position and velocity limits of pan_joint and tilt_joint from a URDF.
 /// @throws std::invalid_argument when the URDF does not parse, lacks a joint or has an empty range
 void headLimitsFromUrdf(const std::string& urdf_xml, JointLimits* pan, JointLimits* tilt);
+
+/// @brief The planner's settings from ~ keys named as config/planner.yaml (flat: decision, footprint,
+/// sensor and generation keys side by side); defaults from NextViewPlannerConfig.
+/// @throws std::invalid_argument naming the first invalid key (an inconsistent AHP matrix included)
+NextViewPlannerConfig loadNextViewPlannerConfig(const ros::NodeHandle& pnh);
 
 }  // namespace trinocular_nbv

@@ -1,0 +1,178 @@
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "trinocular_nbv/core/planning_grid.h"
+#include "trinocular_nbv/core/world.h"
+
+namespace trinocular_nbv
+{
+
+/// @brief Settings of the grid navigator: the robot's footprint and the positioning search.
+struct GridNavigatorConfig
+{
+  double robot_radius_m = 0.25;  ///< circular footprint, as the base cylinder of urdf/trinocular_robot.urdf [m]
+  /// Extra distance kept from occupied cells beyond the footprint; it also absorbs the cell-centre
+  /// discretisation (an occupied cell's face is half a cell nearer than its centre) [m]
+  double clearance_m = 0.05;
+  /// The footprint must lie on known-empty cells; false lets it overhang unseen cells (the centre cell must
+  /// still be known-empty and the clearance from occupied cells still holds)
+  bool unseen_is_obstacle = true;
+  double max_shift_m = 0.5;    ///< positioning may move a candidate by at most this distance [m]
+  double shift_step_m = 0.05;  ///< spacing of the rings, and of the positions along a ring, tried by positioning [m]
+  /// When the start cell is not valid, a search may leave the start through the non-occupied cells whose
+  /// centres lie within this distance of the start (see GridNavigator); the default, robot_radius_m +
+  /// clearance_m, frees a robot whose centre touches a wall; at most 2 * robot_radius_m [m]
+  double start_escape_radius_m = 0.30;
+
+  /// @brief Empty when valid, else the reason.
+  std::string validate() const;
+};
+
+/// @brief Outcome of the positioning check of one candidate pose (ALGORITHM.md section 4, step 2).
+struct Positioning
+{
+  bool accepted = false;  ///< a valid position reachable from the robot was found
+  Pose2D pose;            ///< the candidate, or the shifted position with the candidate's heading [m, rad, map frame]
+  double shift_m = 0.0;   ///< distance from the candidate to pose [m]
+  /// Length of the simplified path from the robot to pose; infinite when rejected [m]
+  double path_length_m = std::numeric_limits<double>::infinity();
+  std::string rejection;  ///< "no valid position within <max_shift_m> m" or "unreachable"; empty when accepted
+};
+
+/**
+ * @brief Where a round robot can stand and how it gets there, on a PlanningGrid.
+ *
+ * Valid cells. Distances are between cell centres and exact (squared Euclidean distance transform,
+ * Felzenszwalb & Huttenlocher: integer cell units, no approximation). A cell is valid when every cell whose
+ * centre lies within robot_radius_m of its centre is known-empty (cells outside the grid count as unseen)
+ * and the nearest occupied cell is farther than robot_radius_m + clearance_m. A round footprint does not
+ * depend on heading, so validity is per cell.
+ *
+ * Searches run over the 8-connected valid cells with octile costs (a cell edge straight, sqrt(2) edges
+ * diagonally) and no corner cutting (a diagonal step needs both cells beside it traversable).
+ *
+ * Start rule. Right after a scan the robot's own footprint is partly unseen (the sensor does not see the
+ * floor under the base), and odometry may put it near a wall, so its start cell is often not valid. When it
+ * is not, searches from that start (and only those) also use, near the start:
+ *  - the start footprint: unseen cells whose centres lie within robot_radius_m of the start position count
+ *    as known-empty (the robot stands on them); cells thereby valid are valid positions for this start;
+ *  - escape cells: cells that are not occupied (unseen allowed) with centres within start_escape_radius_m
+ *    of the start position, and the start cell itself, are traversable but are not valid positions.
+ * So the robot may drive off its own footprint and back away from a wall, but never through an occupied
+ * cell, and it never counts on unseen space beyond its footprint. A valid start changes nothing.
+ *
+ * Paths are cell paths turned into polylines (start position, cell centres, goal position) and simplified
+ * by greedy line of sight: a segment is kept only if every cell it touches (both cells where it passes
+ * exactly through a corner) is traversable, so the simplified path never crosses a non-traversable cell.
+ *
+ * Use: setMap() once per map (distance transforms, validity), setRobot() once per robot pose (one Dijkstra
+ * pass to every cell), then any number of checkPositioning() and planPath() queries.
+ *
+ * Thread-compatible: const methods may run concurrently; setMap() and setRobot() need exclusive access.
+ */
+class GridNavigator
+{
+public:
+  /// @throws std::invalid_argument when the config is invalid
+  explicit GridNavigator(const GridNavigatorConfig& config = GridNavigatorConfig());
+
+  /**
+   * @brief Takes a new map: computes both distance fields and the valid cells; forgets the robot.
+   * @param[in] grid the map (copied)
+   * @throws std::invalid_argument when values.size() != width * height, a side is negative or above 32767
+   * cells, or the resolution is not positive and finite
+   */
+  void setMap(const PlanningGrid& grid);
+
+  /**
+   * @brief Sets the robot position and computes the path length from it to every cell (one Dijkstra pass).
+   * @param[in] position_m robot position [m, map frame]
+   * @return false (nothing reachable) when the position lies outside the grid or is not finite
+   */
+  bool setRobot(const Eigen::Vector2d& position_m);
+
+  /// @brief True when cell (ix, iy) is a valid robot position; false outside the grid.
+  bool validCell(int ix, int iy) const;
+  /// @brief True when the cell containing (x, y) is valid [m, map frame].
+  bool validAt(double x_m, double y_m) const;
+  /// @brief Distance from the centre of cell (ix, iy) inside the grid to the nearest non-empty cell centre
+  /// (occupied, unseen or outside the grid) [m]; 0 for a non-empty cell.
+  double distanceToNonEmptyM(int ix, int iy) const;
+  /// @brief Distance from the centre of cell (ix, iy) inside the grid to the nearest occupied cell centre
+  /// [m]; infinite when the map has no occupied cell.
+  double distanceToOccupiedM(int ix, int iy) const;
+  /// @brief Octile length of the shortest cell path from the robot's cell to cell (ix, iy) [m]; infinite
+  /// when unreachable, outside the grid or before setRobot(). Up to 8 % above the simplified path's length.
+  double gridPathLengthM(int ix, int iy) const;
+
+  /**
+   * @brief The positioning check: keeps the candidate when its cell is valid (for the robot's start, see the
+   * start rule) and reachable from the robot,
+   * else tries positions on rings of radius shift_step_m, 2 * shift_step_m, ... up to max_shift_m, each
+   * ring sampled every shift_step_m of arc starting behind the candidate (heading + pi) and alternating
+   * sides towards the front, and keeps the first valid, reachable one. Stepping back first keeps what
+   * the candidate looks at in view.
+   * @param[in] candidate the candidate pose [m, rad, map frame]
+   * @throws std::logic_error before setRobot() has succeeded on the current map
+   */
+  Positioning checkPositioning(const Pose2D& candidate) const;
+
+  /**
+   * @brief Plans a path by A* (same cells and start rule as setRobot()), simplified by line of sight.
+   * @param[in] start_m start position [m, map frame]
+   * @param[in] goal_m goal position; its cell must be valid (for this start) [m, map frame]
+   * @param[out] waypoints_m the polyline, start_m first and goal_m last [m, map frame]
+   * @param[out] length_m its length [m]
+   * @param[out] error the reason on failure (may be null)
+   * @return true when a path was found; the outputs are left unchanged otherwise
+   */
+  bool planPath(const Eigen::Vector2d& start_m, const Eigen::Vector2d& goal_m,
+                std::vector<Eigen::Vector2d>* waypoints_m, double* length_m, std::string* error) const;
+
+  const GridNavigatorConfig& config() const { return config_; }
+  const PlanningGrid& grid() const { return grid_; }
+
+private:
+  /// The cells the start rule adds for searches from one start, in a window around it.
+  struct StartZone
+  {
+    Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
+    int ix = 0;  ///< start cell
+    int iy = 0;
+    int x0 = 0;  ///< window lower-left cell
+    int y0 = 0;
+    int size = 0;                ///< window side [cells]; 0 when the start cell is valid
+    std::vector<uint8_t> cells;  ///< kTraversable / kStandable flags, row-major over the window
+  };
+
+  StartZone makeStartZone(const Eigen::Vector2d& position_m) const;
+  uint8_t zoneFlags(int ix, int iy, const StartZone& zone) const;
+  bool traversable(int ix, int iy, const StartZone& zone) const;
+  /// A valid position for searches from this start: valid, or valid thanks to the start footprint.
+  bool standable(int ix, int iy, const StartZone& zone) const;
+  /// Dijkstra from the zone's start when goal_index < 0, else A* stopping at goal_index.
+  void search(const StartZone& zone, int goal_index, std::vector<double>* cost_m, std::vector<int32_t>* parent) const;
+  /// True when every cell the segment touches is traversable.
+  bool segmentClear(const Eigen::Vector2d& a_m, const Eigen::Vector2d& b_m, const StartZone& zone) const;
+  /// The simplified polyline from the zone's start to goal_m along the parent chain of goal_index.
+  double tracePath(const StartZone& zone, const std::vector<int32_t>& parent, int goal_index,
+                   const Eigen::Vector2d& goal_m, std::vector<Eigen::Vector2d>* waypoints_m) const;
+
+  GridNavigatorConfig config_;
+  PlanningGrid grid_;
+  std::vector<int32_t> d2_non_empty_;  ///< squared distance to the nearest non-empty cell [cells^2]
+  std::vector<int32_t> d2_occupied_;   ///< squared distance to the nearest occupied cell [cells^2]
+  std::vector<uint8_t> valid_;         ///< 1 for a valid robot position
+  bool has_robot_ = false;
+  StartZone robot_zone_;
+  std::vector<double> robot_cost_m_;   ///< octile path length from the robot [m]
+  std::vector<int32_t> robot_parent_;  ///< previous cell on that path, -1 at the start and when unreachable
+};
+
+}  // namespace trinocular_nbv

@@ -1,0 +1,114 @@
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "trinocular_nbv/core/candidate_generator.h"
+#include "trinocular_nbv/core/grid_navigation.h"
+#include "trinocular_nbv/core/planning_grid.h"
+#include "trinocular_nbv/core/candidate_view.h"
+#include "trinocular_nbv/core/view_decision.h"
+#include "trinocular_nbv/core/view_predictor.h"
+#include "trinocular_nbv/core/world.h"
+
+namespace trinocular_nbv
+{
+
+/// @brief Settings of the whole generate-and-test planner: one block per step, plus the stopping rule.
+struct NextViewPlannerConfig
+{
+  CandidateGeneratorConfig generation;  ///< step 1
+  GridNavigatorConfig navigation;       ///< step 2
+  ViewPredictorConfig prediction;       ///< step 3
+  ViewDecisionConfig decision;          ///< step 4
+  /// Exploration is complete when no positioned candidate would reveal more than this; 40 cells of 5 cm
+  /// are 0.1 m^2 [cells]
+  double min_gain_cells = 40.0;
+  /// When the predicted wedge is narrower than a full circle, headings phi +- k * heading_step_rad,
+  /// k = 1..heading_tries, are tried too and the one seeing most is kept [rad]
+  double heading_step_rad = 0.35;
+  int heading_tries = 2;
+
+  /// @brief Empty when valid, else the reason (each block's own validate() included).
+  std::string validate() const;
+};
+
+/// @brief Outcome of one plan() call.
+enum class PlanStatus
+{
+  kPlanned,     ///< a view was chosen
+  kComplete,    ///< no positioned candidate reveals more than min_gain_cells
+  kNoCandidate  ///< no candidate could be positioned and reached
+};
+
+/// @brief "planned", "complete" or "no candidate".
+std::string toString(PlanStatus status);
+
+/// @brief One decision and everything behind it, for the goal, the markers and the report.
+struct ViewPlan
+{
+  PlanStatus status = PlanStatus::kNoCandidate;
+  std::vector<CandidateView> candidates;  ///< every candidate, rejected ones with their reason
+  std::optional<std::size_t> chosen;      ///< index into candidates when status is kPlanned
+  std::vector<BoundarySegment> segments;  ///< the occlusion-boundary segments the candidates came from
+  std::vector<LineFeature> lines;         ///< the mapped line features of the localization candidates
+  std::vector<Eigen::Vector2d> path_m;    ///< path from the robot to the chosen view, when one was chosen [m]
+  double planning_time_ms = 0.0;          ///< wall time of plan() [ms]
+  double positioning_time_ms = 0.0;       ///< of which positioning: distance fields, reachability, shifts [ms]
+  double prediction_time_ms = 0.0;        ///< of which sensor data prediction [ms]
+};
+
+/**
+ * @brief The paper's generate-and-test next-view planner (ALGORITHM.md section 4, Fig. 6).
+ *
+ * 1. Generate S = S_m U S_l (CandidateGenerator).
+ * 2. Check positioning (GridNavigator): the footprint on known-empty cells with clearance, nearby positions
+ *    tried, then reachability through known-empty space; the path length is kept.
+ * 3. Predict A_k (ViewPredictor) from each positioned candidate; when the sensor wedge is not a full
+ *    circle, nearby headings are tried and the best kept.
+ * 4. D_k. With a target E it is the straight-line distance from the candidate to E: E normally lies in
+ *    unseen space, through which no path is known, and the paper's goal G2 is to get near E, not to
+ *    travel little. Without a target (full exploration) it is the path length from the robot, so G2 then
+ *    prefers views that are cheap to reach.
+ * 5. Decide (ViewDecision): the fuzzy Bellman-Zadeh decision or a baseline.
+ *
+ * Thread-safe: plan() is const and keeps no state between calls.
+ */
+class NextViewPlanner
+{
+public:
+  /// @throws std::invalid_argument when the config is invalid
+  explicit NextViewPlanner(const NextViewPlannerConfig& config = NextViewPlannerConfig());
+
+  /**
+   * @brief Plans the next view.
+   * @param[in] grid the current map
+   * @param[in] robot the robot's pose [m, rad, map frame]
+   * @param[in] target the target E, if any [m, map frame]
+   * @param[in] localization_only consider only localization candidates (after a rejected registration)
+   * @throws std::invalid_argument on a malformed grid or a non-finite pose or target
+   */
+  ViewPlan plan(const PlanningGrid& grid, const Pose2D& robot, const std::optional<Eigen::Vector2d>& target,
+                bool localization_only = false) const;
+
+  /**
+   * @brief Steps 2 to 5 on given candidates (plan() without generation), for benchmarks and for callers with
+   * candidates of their own; the plan's segments and lines stay empty.
+   * @throws std::invalid_argument as plan()
+   */
+  ViewPlan evaluate(const PlanningGrid& grid, const Pose2D& robot, const std::optional<Eigen::Vector2d>& target,
+                    std::vector<CandidateView> candidates, bool localization_only = false) const;
+
+  const NextViewPlannerConfig& config() const { return config_; }
+
+private:
+  NextViewPlannerConfig config_;
+  CandidateGenerator generator_;
+  ViewDecision decision_;
+};
+
+}  // namespace trinocular_nbv

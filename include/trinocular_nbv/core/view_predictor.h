@@ -1,0 +1,136 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "trinocular_nbv/core/planning_grid.h"
+#include "trinocular_nbv/core/world.h"
+
+namespace trinocular_nbv
+{
+
+/// @brief Settings of the sensor data prediction (ALGORITHM.md section 4, step 3).
+struct ViewPredictorConfig
+{
+  double max_range_m = 3.0;  ///< farthest visible cell centre, the mapper's max_range_m [m]
+  double min_range_m = 0.0;  ///< nearer cells are not counted (they still block) [m]
+  double fov_rad = 0.8727;   ///< horizontal field of the cameras, 50 deg [rad]
+  /// The head pans the field by +-this (the pan joint's limit); with the defaults the wedge is
+  /// 2 * 2.7 + 0.8727 = 6.273 rad, 0.6 deg short of a full circle [rad]
+  double pan_half_range_rad = 2.7;
+  /// A prediction cell is coarsening x coarsening map cells: it blocks if any of them is occupied and
+  /// weighs the number of them in U. Factor 2 cuts the cost about 4 times, but closes gaps narrower than
+  /// two cells, thickens walls and counts whole blocks [map cells]
+  int coarsening = 1;
+
+  /// @brief Empty when valid, else the reason.
+  std::string validate() const;
+};
+
+/**
+ * @brief A PlanningGrid prepared for prediction by ViewPredictor::prepare(): one byte per prediction cell,
+ * with a margin of unseen cells around the grid so most predictions need no bounds checks. Rebuild it
+ * whenever the grid changes; use it only with the predictor that made it.
+ */
+struct PredictionGrid
+{
+  int coarsening = 1;         ///< map cells per prediction cell edge
+  double cell_m = 0.05;       ///< prediction cell edge [m]
+  double origin_x_m = 0.0;    ///< x of the lower-left corner of map cell (0, 0) [m, map frame]
+  double origin_y_m = 0.0;    ///< y of the lower-left corner of map cell (0, 0) [m, map frame]
+  int margin = 0;             ///< unseen prediction cells added on each side
+  int width = 0;              ///< prediction cells along x, margins included
+  int height = 0;             ///< prediction cells along y, margins included
+  /// Row-major, (margin, margin) is the cell holding map cell (0, 0): bit 7 set when blocking, bits 0..6 the
+  /// number of its map cells that are unseen (outside the grid included) or on the occlusion boundary
+  std::vector<uint8_t> cells;
+};
+
+/**
+ * @brief Predicts which map cells a candidate view would see and counts A_k = |U intersect V_k|, U the
+ * unseen and occlusion-boundary cells (ALGORITHM.md section 4, step 3).
+ *
+ * Sensor model. From the candidate (x, y, phi) the sensor sees the cells whose centres lie within
+ * [min_range_m, max_range_m] and within phi +- (fov_rad / 2 + pan_half_range_rad) (a full circle when that
+ * reaches pi). A cell is visible when the straight line from the sensor to its centre crosses no occupied
+ * cell before it: an occupied cell is itself visible and hides what lies behind it. Unseen cells do not
+ * block, since they may well be free; the prediction is optimistic there, as a view into unexplored space
+ * should be. Cells outside the grid are unseen. The cell holding the sensor is never blocking.
+ *
+ * Method: shadow casting. Each of the eight octants around the sensor is swept column by column away from
+ * the sensor (a column: the cells at one distance along the octant's main axis), carrying the set of
+ * directions still lit, as intervals of slopes. A cell of the column is visible when the slope of its
+ * centre lies in a lit interval and no blocking cell below it in the same column covers it; every blocking
+ * cell the lit rays cross removes the slopes of its square (corner to corner) before the next column. The
+ * geometry is exact and from the true sensor position: a cell is visible if and only if the open segment
+ * to its centre misses every blocking square (up to rounding, and up to rays that exactly touch a
+ * corner). The sweep reads only the lit cells and the blocking cells that bound them, and stops as soon as
+ * an octant is dark: each cell is counted at most once, cells in shadow are not read at all.
+ *
+ * Thread-safe: immutable after construction.
+ */
+class ViewPredictor
+{
+public:
+  /**
+   * @param[in] config the sensor model
+   * @param[in] resolution_m edge of the map cells predicted on [m]
+   * @throws std::invalid_argument when the config is invalid, resolution_m is not positive, or the range
+   * exceeds 1000 prediction cells (the margin of a PredictionGrid: raise coarsening)
+   */
+  ViewPredictor(const ViewPredictorConfig& config, double resolution_m);
+
+  /**
+   * @brief Classifies the cells of a grid once for any number of predictions on it (O(grid cells)).
+   * @param[in] grid the map; its resolution must be the predictor's
+   * @throws std::invalid_argument on a resolution mismatch or a values size other than width * height
+   */
+  PredictionGrid prepare(const PlanningGrid& grid) const;
+
+  /**
+   * @brief A_k for a sensor at sensor_pose: the number of visible map cells that are unseen (outside the
+   * grid included) or on the occlusion boundary.
+   * @param[in] grid made by this predictor's prepare()
+   * @param[in] sensor_pose sensor position and heading phi [m, rad, map frame]
+   * @throws std::invalid_argument when the pose is not finite or absurdly far (1e8 prediction cells) from the
+   * grid, or the grid was prepared by another configuration
+   */
+  double gain(const PredictionGrid& grid, const Pose2D& sensor_pose) const;
+
+  /// @brief As gain(prepare(grid), sensor_pose): prepares the whole grid on every call, so for many
+  /// candidates on one grid call prepare() once.
+  double gain(const PlanningGrid& grid, const Pose2D& sensor_pose) const;
+
+  /**
+   * @brief The map cells predicted visible (V_k), each once: with coarsening, every map cell of each visible
+   * prediction cell. gain() is the number of them in U.
+   * @param[in] grid made by this predictor's prepare()
+   * @param[in] sensor_pose sensor position and heading phi [m, rad, map frame]
+   * @param[out] cells (ix, iy) map cell indices, replaced; they may lie outside the grid
+   * @throws std::invalid_argument as gain()
+   */
+  void visibleCells(const PredictionGrid& grid, const Pose2D& sensor_pose,
+                    std::vector<std::pair<int, int>>* cells) const;
+
+  const ViewPredictorConfig& config() const { return config_; }
+  double resolution_m() const { return resolution_m_; }  ///< map cell edge [m]
+
+private:
+  struct Query;
+
+  Query query(const PredictionGrid& grid, const Pose2D& sensor_pose) const;
+  /// The weight of the visible cells; with kList, list gets their offsets from the sensor's cell.
+  template <bool kList>
+  uint64_t sweep(const PredictionGrid& grid, const Query& q, std::vector<std::pair<int, int>>* list) const;
+
+  ViewPredictorConfig config_;
+  double resolution_m_;
+  double cell_m_;       // prediction cell edge
+  double range_cells_;  // max_range_m in prediction cells
+  int margin_;          // PredictionGrid::margin
+  bool full_circle_;
+};
+
+}  // namespace trinocular_nbv

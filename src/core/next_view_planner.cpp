@@ -1,0 +1,170 @@
+#include "trinocular_nbv/core/next_view_planner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace trinocular_nbv
+{
+
+namespace
+{
+using Clock = std::chrono::steady_clock;
+
+double millisecondsSince(Clock::time_point start)
+{
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+std::string prefixed(const std::string& block, const std::string& reason)
+{
+  return reason.empty() ? reason : block + "." + reason;
+}
+}  // namespace
+
+std::string NextViewPlannerConfig::validate() const
+{
+  for (const std::string& reason : { prefixed("generation", generation.validate()),
+                                     prefixed("navigation", navigation.validate()),
+                                     prefixed("prediction", prediction.validate()),
+                                     prefixed("decision", decision.validate()) })
+    if (!reason.empty())
+      return reason;
+  if (!(std::isfinite(min_gain_cells) && min_gain_cells >= 0.0))
+    return "min_gain_cells must be zero or positive";
+  if (!(std::isfinite(heading_step_rad) && heading_step_rad > 0.0))
+    return "heading_step_rad must be positive";
+  if (heading_tries < 0)
+    return "heading_tries must be zero or positive";
+  return "";
+}
+
+std::string toString(PlanStatus status)
+{
+  switch (status)
+  {
+    case PlanStatus::kPlanned:
+      return "planned";
+    case PlanStatus::kComplete:
+      return "complete";
+    case PlanStatus::kNoCandidate:
+      return "no candidate";
+  }
+  return "unknown";
+}
+
+NextViewPlanner::NextViewPlanner(const NextViewPlannerConfig& config)
+  : config_(config), generator_(config.generation), decision_(config.decision)
+{
+  const std::string reason = config_.validate();
+  if (!reason.empty())
+    throw std::invalid_argument("NextViewPlanner: " + reason);
+}
+
+ViewPlan NextViewPlanner::plan(const PlanningGrid& grid, const Pose2D& robot,
+                               const std::optional<Eigen::Vector2d>& target, bool localization_only) const
+{
+  const Clock::time_point start = Clock::now();
+  if (!(std::isfinite(robot.x_m) && std::isfinite(robot.y_m) && std::isfinite(robot.yaw_rad)))
+    throw std::invalid_argument("NextViewPlanner::plan: the robot pose is not finite");
+  CandidateSet set = generator_.generate(grid, robot);
+  ViewPlan result = evaluate(grid, robot, target, std::move(set.candidates), localization_only);
+  result.segments = std::move(set.segments);
+  result.lines = std::move(set.lines);
+  result.planning_time_ms = millisecondsSince(start);
+  return result;
+}
+
+ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot,
+                                   const std::optional<Eigen::Vector2d>& target, std::vector<CandidateView> candidates,
+                                   bool localization_only) const
+{
+  const Clock::time_point start = Clock::now();
+  if (!(std::isfinite(robot.x_m) && std::isfinite(robot.y_m) && std::isfinite(robot.yaw_rad)))
+    throw std::invalid_argument("NextViewPlanner::evaluate: the robot pose is not finite");
+  if (target && !target->allFinite())
+    throw std::invalid_argument("NextViewPlanner::evaluate: the target is not finite");
+
+  ViewPlan result;
+  result.candidates = std::move(candidates);
+
+  Clock::time_point positioning_start = Clock::now();
+  GridNavigator navigator(config_.navigation);
+  navigator.setMap(grid);
+  const Eigen::Vector2d robot_m(robot.x_m, robot.y_m);
+  navigator.setRobot(robot_m);
+  result.positioning_time_ms += millisecondsSince(positioning_start);
+
+  const Clock::time_point prediction_start = Clock::now();
+  const ViewPredictor predictor(config_.prediction, grid.resolution_m);
+  const PredictionGrid prediction_grid = predictor.prepare(grid);
+  result.prediction_time_ms += millisecondsSince(prediction_start);
+  const bool full_circle = config_.prediction.fov_rad + 2.0 * config_.prediction.pan_half_range_rad >= 2.0 * M_PI;
+
+  double best_gain = 0.0;
+  bool any_positioned = false;
+  for (CandidateView& candidate : result.candidates)
+  {
+    if (localization_only && candidate.kind != CandidateKind::kLocalization)
+    {
+      candidate.rejected = true;
+      candidate.rejection = "a localization view was requested";
+      continue;
+    }
+    positioning_start = Clock::now();
+    const Positioning positioning = navigator.checkPositioning(candidate.pose);
+    result.positioning_time_ms += millisecondsSince(positioning_start);
+    if (!positioning.accepted)
+    {
+      candidate.rejected = true;
+      candidate.rejection = positioning.rejection;
+      continue;
+    }
+    any_positioned = true;
+    candidate.pose = positioning.pose;
+    candidate.path_length_m = positioning.path_length_m;
+
+    const Clock::time_point predict = Clock::now();
+    candidate.gain_cells = predictor.gain(prediction_grid, candidate.pose);
+    for (int k = 1; !full_circle && k <= config_.heading_tries; ++k)
+      for (const double sign : { -1.0, 1.0 })
+      {
+        Pose2D turned = candidate.pose;
+        turned.yaw_rad = std::remainder(turned.yaw_rad + sign * k * config_.heading_step_rad, 2.0 * M_PI);
+        const double gain = predictor.gain(prediction_grid, turned);
+        if (gain > candidate.gain_cells)
+        {
+          candidate.gain_cells = gain;
+          candidate.pose = turned;
+        }
+      }
+    result.prediction_time_ms += millisecondsSince(predict);
+    best_gain = std::max(best_gain, candidate.gain_cells);
+
+    candidate.target_distance_m = target ? (Eigen::Vector2d(candidate.pose.x_m, candidate.pose.y_m) - *target).norm()
+                                         : candidate.path_length_m;
+  }
+
+  result.chosen = decision_.decide(&result.candidates);
+  if (!any_positioned || !result.chosen)
+    result.status = PlanStatus::kNoCandidate;
+  else if (best_gain <= config_.min_gain_cells && !localization_only)
+  {
+    result.status = PlanStatus::kComplete;
+    result.chosen.reset();
+  }
+  else
+  {
+    result.status = PlanStatus::kPlanned;
+    const CandidateView& chosen = result.candidates[*result.chosen];
+    double length_m = 0.0;
+    std::string error;
+    navigator.planPath(robot_m, Eigen::Vector2d(chosen.pose.x_m, chosen.pose.y_m), &result.path_m, &length_m,
+                       &error);
+  }
+  result.planning_time_ms = millisecondsSince(start);
+  return result;
+}
+
+}  // namespace trinocular_nbv

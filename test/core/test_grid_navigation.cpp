@@ -1,0 +1,600 @@
+#include "trinocular_nbv/core/grid_navigation.h"
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace trinocular_nbv
+{
+namespace
+{
+
+constexpr double kRes = 0.05;
+constexpr int8_t kEmpty = 0;
+constexpr int8_t kOccupied = 100;
+constexpr int8_t kUnseen = -1;
+
+PlanningGrid makeGrid(int width, int height, int8_t value, double resolution_m = kRes)
+{
+  PlanningGrid grid;
+  grid.width = width;
+  grid.height = height;
+  grid.resolution_m = resolution_m;
+  grid.values.assign(static_cast<std::size_t>(width) * height, value);
+  return grid;
+}
+
+/// Sets cells [ix0, ix1) x [iy0, iy1), clipped to the grid.
+void fillCells(PlanningGrid* grid, int ix0, int iy0, int ix1, int iy1, int8_t value)
+{
+  for (int iy = std::max(0, iy0); iy < std::min(grid->height, iy1); ++iy)
+    for (int ix = std::max(0, ix0); ix < std::min(grid->width, ix1); ++ix)
+      grid->values[grid->index(ix, iy)] = value;
+}
+
+/// Sets every cell whose centre lies within radius_m of centre_m and passes the filter.
+void fillDisc(PlanningGrid* grid, const Eigen::Vector2d& centre_m, double radius_m, int8_t value,
+              const std::function<bool(const Eigen::Vector2d&)>& filter = nullptr)
+{
+  for (int iy = 0; iy < grid->height; ++iy)
+    for (int ix = 0; ix < grid->width; ++ix)
+    {
+      const Eigen::Vector2d c(grid->centreX(ix), grid->centreY(iy));
+      if ((c - centre_m).norm() <= radius_m && (!filter || filter(c)))
+        grid->values[grid->index(ix, iy)] = value;
+    }
+}
+
+/// An empty room of width x height cells with a one-cell occupied border.
+PlanningGrid room(int width, int height)
+{
+  PlanningGrid grid = makeGrid(width, height, kOccupied);
+  fillCells(&grid, 1, 1, width - 1, height - 1, kEmpty);
+  return grid;
+}
+
+GridNavigator navigatorOn(const PlanningGrid& grid, const GridNavigatorConfig& config = GridNavigatorConfig())
+{
+  GridNavigator nav(config);
+  nav.setMap(grid);
+  return nav;
+}
+
+Pose2D pose(double x_m, double y_m, double yaw_rad = 0.0)
+{
+  Pose2D p;
+  p.x_m = x_m;
+  p.y_m = y_m;
+  p.yaw_rad = yaw_rad;
+  return p;
+}
+
+/// Every point sampled every 1/20 cell along every segment satisfies ok(x, y).
+::testing::AssertionResult segmentsSatisfy(const std::vector<Eigen::Vector2d>& waypoints,
+                                           const std::function<bool(double, double)>& ok)
+{
+  for (std::size_t k = 1; k < waypoints.size(); ++k)
+  {
+    const Eigen::Vector2d a = waypoints[k - 1], b = waypoints[k];
+    const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (kRes / 20.0))));
+    for (int s = 0; s <= steps; ++s)
+    {
+      const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(s) / steps);
+      if (!ok(p.x(), p.y()))
+        return ::testing::AssertionFailure()
+               << "segment " << k << " leaves the allowed cells at (" << p.x() << ", " << p.y() << ")";
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
+double polylineLength(const std::vector<Eigen::Vector2d>& waypoints)
+{
+  double length = 0.0;
+  for (std::size_t k = 1; k < waypoints.size(); ++k)
+    length += (waypoints[k] - waypoints[k - 1]).norm();
+  return length;
+}
+
+TEST(GridNavigator, InvalidConfigRefused)
+{
+  GridNavigatorConfig c;
+  EXPECT_TRUE(c.validate().empty());
+  const std::vector<std::function<void(GridNavigatorConfig*)>> breakers = {
+      [](GridNavigatorConfig* k) { k->robot_radius_m = 0.0; },
+      [](GridNavigatorConfig* k) { k->robot_radius_m = std::nan(""); },
+      [](GridNavigatorConfig* k) { k->clearance_m = -0.01; },
+      [](GridNavigatorConfig* k) { k->max_shift_m = -1.0; },
+      [](GridNavigatorConfig* k) { k->max_shift_m = std::numeric_limits<double>::infinity(); },
+      [](GridNavigatorConfig* k) { k->shift_step_m = 0.0; },
+      [](GridNavigatorConfig* k)
+      {
+        k->shift_step_m = 0.001;
+        k->max_shift_m = 2.0;
+      },
+      [](GridNavigatorConfig* k) { k->start_escape_radius_m = -0.1; },
+      [](GridNavigatorConfig* k) { k->start_escape_radius_m = 0.51; },
+  };
+  for (std::size_t i = 0; i < breakers.size(); ++i)
+  {
+    GridNavigatorConfig bad;
+    breakers[i](&bad);
+    EXPECT_FALSE(bad.validate().empty()) << "breaker " << i;
+    EXPECT_THROW(GridNavigator{bad}, std::invalid_argument) << "breaker " << i;
+  }
+}
+
+TEST(GridNavigator, MalformedGridRefused)
+{
+  GridNavigator nav;
+  PlanningGrid g = makeGrid(4, 3, kEmpty);
+  g.values.pop_back();
+  EXPECT_THROW(nav.setMap(g), std::invalid_argument);
+  g = makeGrid(4, 3, kEmpty);
+  g.resolution_m = 0.0;
+  EXPECT_THROW(nav.setMap(g), std::invalid_argument);
+  g = makeGrid(4, 3, kEmpty);
+  g.width = -4;
+  EXPECT_THROW(nav.setMap(g), std::invalid_argument);
+  EXPECT_NO_THROW(nav.setMap(makeGrid(0, 0, kEmpty)));
+  EXPECT_FALSE(nav.validCell(0, 0));
+  EXPECT_THROW(nav.distanceToOccupiedM(0, 0), std::out_of_range);
+}
+
+// Both fields exactly equal a brute force over all cells, and validity follows its definition.
+TEST(GridNavigator, DistanceTransformMatchesBruteForce)
+{
+  struct Case
+  {
+    int width, height;
+    double p_occupied, p_unseen, resolution_m;
+  };
+  const std::vector<Case> cases = {
+      {1, 1, 0.0, 0.0, 0.05},      {1, 9, 0.2, 0.0, 0.05},     {9, 1, 0.0, 0.2, 0.05},     {17, 23, 0.0, 0.0, 0.05},
+      {17, 23, 0.01, 0.0, 0.05},   {40, 31, 0.02, 0.02, 0.05}, {40, 31, 0.3, 0.3, 0.05},   {31, 40, 0.9, 0.05, 0.05},
+      {64, 48, 0.005, 0.01, 0.05}, {64, 48, 0.01, 0.005, 0.1}, {50, 50, 0.003, 0.0, 0.02},
+  };
+  std::mt19937 rng(7);
+  for (const Case& c : cases)
+  {
+    PlanningGrid g = makeGrid(c.width, c.height, kEmpty, c.resolution_m);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int8_t& v : g.values)
+    {
+      const double x = u(rng);
+      // Also values other than 0 / 100 / -1, which the grid reads by threshold.
+      v = x < c.p_occupied                ? (x < 0.5 * c.p_occupied ? kOccupied : 70)
+          : x < c.p_occupied + c.p_unseen ? kUnseen
+                                          : (x < 0.9 ? kEmpty : 30);
+    }
+    GridNavigator nav = navigatorOn(g);
+    const GridNavigatorConfig& k = nav.config();
+    const double r2 = k.robot_radius_m * k.robot_radius_m + 1e-12;
+    const double rc2 = (k.robot_radius_m + k.clearance_m) * (k.robot_radius_m + k.clearance_m) + 1e-12;
+    for (int iy = 0; iy < g.height; ++iy)
+      for (int ix = 0; ix < g.width; ++ix)
+      {
+        // Outside the grid counts as non-empty; no cell is farther than this from the outside.
+        const int pad = std::max(g.width, g.height) / 2 + 2;
+        int64_t best_non_empty = std::numeric_limits<int64_t>::max();
+        int64_t best_occupied = std::numeric_limits<int64_t>::max();
+        bool footprint_clear = true, clearance_kept = true;
+        for (int qy = -pad; qy < g.height + pad; ++qy)
+          for (int qx = -pad; qx < g.width + pad; ++qx)
+          {
+            const int64_t d2 = static_cast<int64_t>(qx - ix) * (qx - ix) + static_cast<int64_t>(qy - iy) * (qy - iy);
+            const double d2_m = d2 * c.resolution_m * c.resolution_m;
+            if (!g.empty(qx, qy))
+            {
+              best_non_empty = std::min(best_non_empty, d2);
+              if (d2_m <= r2)
+                footprint_clear = false;
+            }
+            if (g.occupied(qx, qy))
+            {
+              best_occupied = std::min(best_occupied, d2);
+              if (d2_m <= rc2)
+                clearance_kept = false;
+            }
+          }
+        const double want_non_empty = std::sqrt(static_cast<double>(best_non_empty)) * c.resolution_m;
+        const double want_occupied = best_occupied == std::numeric_limits<int64_t>::max()
+                                         ? std::numeric_limits<double>::infinity()
+                                         : std::sqrt(static_cast<double>(best_occupied)) * c.resolution_m;
+        ASSERT_DOUBLE_EQ(nav.distanceToNonEmptyM(ix, iy), want_non_empty)
+            << c.width << "x" << c.height << " cell " << ix << "," << iy;
+        ASSERT_EQ(nav.distanceToOccupiedM(ix, iy), want_occupied)
+            << c.width << "x" << c.height << " cell " << ix << "," << iy;
+        ASSERT_EQ(nav.validCell(ix, iy), g.empty(ix, iy) && footprint_clear && clearance_kept)
+            << c.width << "x" << c.height << " cell " << ix << "," << iy;
+      }
+  }
+}
+
+// A 4 m x 3 m room split at x = 2 m by a wall 0.1 m thick with a door centred on y = 1.5 m.
+TEST(GridNavigator, DoorNarrowerThanRobotIsRefused)
+{
+  struct Case
+  {
+    double door_m;
+    bool passes;
+  };
+  // Robot 0.5 m across plus 0.05 m clearance each side: needs more than 0.6 m between wall cell centres.
+  for (const Case& c : std::vector<Case>{{0.40, false}, {0.50, false}, {0.70, true}, {0.90, true}})
+  {
+    PlanningGrid g = room(80, 60);
+    const int n = static_cast<int>(std::lround(c.door_m / kRes));
+    fillCells(&g, 40, 0, 42, 60, kOccupied);
+    fillCells(&g, 40, 30 - n / 2, 42, 30 - n / 2 + n, kEmpty);
+    GridNavigator nav = navigatorOn(g);
+    const Eigen::Vector2d robot(1.0, 1.5), goal(3.0, 1.5);
+    ASSERT_TRUE(nav.setRobot(robot));
+    ASSERT_TRUE(nav.validAt(goal.x(), goal.y()));
+    const Positioning p = nav.checkPositioning(pose(goal.x(), goal.y()));
+    std::vector<Eigen::Vector2d> waypoints;
+    double length = 0.0;
+    std::string error;
+    const bool planned = nav.planPath(robot, goal, &waypoints, &length, &error);
+    EXPECT_EQ(p.accepted, c.passes) << c.door_m;
+    EXPECT_EQ(planned, c.passes) << c.door_m;
+    if (c.passes)
+    {
+      EXPECT_EQ(p.shift_m, 0.0);
+      EXPECT_NEAR(p.path_length_m, 2.0, kRes) << c.door_m;
+      EXPECT_NEAR(length, 2.0, kRes) << c.door_m;
+      EXPECT_TRUE(segmentsSatisfy(waypoints, [&](double x, double y) { return nav.validAt(x, y); }));
+    }
+    else
+    {
+      EXPECT_EQ(p.rejection, "unreachable") << c.door_m;
+      EXPECT_EQ(error, "goal unreachable") << c.door_m;
+      int ix = 0, iy = 0;
+      g.cellOf(goal.x(), goal.y(), &ix, &iy);
+      EXPECT_TRUE(std::isinf(nav.gridPathLengthM(ix, iy)));
+    }
+  }
+}
+
+TEST(GridNavigator, PoseTooCloseToWallIsShifted)
+{
+  const PlanningGrid g = room(80, 60);  // the right wall's face is at x = 3.95 m
+  GridNavigator nav = navigatorOn(g);
+  ASSERT_TRUE(nav.setRobot(Eigen::Vector2d(1.0, 1.5)));
+  ASSERT_FALSE(nav.validAt(3.85, 1.5));
+
+  // Facing the wall: stepping straight back is tried first; the valid cells end at x = 3.65 m.
+  const Positioning back = nav.checkPositioning(pose(3.85, 1.5, 0.0));
+  ASSERT_TRUE(back.accepted) << back.rejection;
+  EXPECT_TRUE(nav.validAt(back.pose.x_m, back.pose.y_m));
+  EXPECT_NEAR(back.pose.y_m, 1.5, 1e-9);
+  EXPECT_GE(back.shift_m, 0.2);
+  EXPECT_LE(back.shift_m, 0.25 + 1e-9);
+  EXPECT_EQ(back.pose.yaw_rad, 0.0);
+  EXPECT_NEAR(std::hypot(back.pose.x_m - 3.85, back.pose.y_m - 1.5), back.shift_m, 1e-9);
+  EXPECT_NEAR(back.path_length_m, std::hypot(back.pose.x_m - 1.0, back.pose.y_m - 1.5), kRes);
+
+  // Facing along the wall: the ring search still finds the nearest valid side within one ring step.
+  const Positioning side = nav.checkPositioning(pose(3.85, 1.5, M_PI / 2));
+  ASSERT_TRUE(side.accepted) << side.rejection;
+  EXPECT_TRUE(nav.validAt(side.pose.x_m, side.pose.y_m));
+  EXPECT_LE(side.shift_m, 0.30 + 1e-9);
+  EXPECT_EQ(side.pose.yaw_rad, M_PI / 2);
+
+  // Inside a solid block deeper than max_shift_m: nothing to shift to.
+  PlanningGrid block = room(80, 60);
+  fillCells(&block, 20, 10, 60, 50, kOccupied);
+  GridNavigator nav2 = navigatorOn(block);
+  ASSERT_TRUE(nav2.setRobot(Eigen::Vector2d(0.5, 0.4)));
+  const Positioning buried = nav2.checkPositioning(pose(2.0, 1.5));
+  EXPECT_FALSE(buried.accepted);
+  EXPECT_EQ(buried.rejection, "no valid position within 0.5 m");
+  EXPECT_TRUE(std::isinf(buried.path_length_m));
+}
+
+TEST(GridNavigator, UnseenOrEnclosedPoseRejectedWithReason)
+{
+  // Known room x < 3 m (left, bottom and top walls), unseen beyond; a closed chamber inside the room.
+  PlanningGrid g = makeGrid(120, 60, kUnseen);
+  fillCells(&g, 0, 0, 60, 60, kOccupied);
+  fillCells(&g, 1, 1, 60, 59, kEmpty);
+  fillCells(&g, 30, 10, 55, 51, kOccupied);
+  fillCells(&g, 31, 11, 54, 50, kEmpty);
+  GridNavigator nav = navigatorOn(g);
+  ASSERT_TRUE(nav.setRobot(Eigen::Vector2d(0.75, 1.5)));
+
+  const Positioning unseen = nav.checkPositioning(pose(4.5, 1.5));
+  EXPECT_FALSE(unseen.accepted);
+  EXPECT_EQ(unseen.rejection, "no valid position within 0.5 m");
+
+  ASSERT_TRUE(nav.validAt(2.125, 1.525));
+  const Positioning enclosed = nav.checkPositioning(pose(2.125, 1.525));
+  EXPECT_FALSE(enclosed.accepted);
+  EXPECT_EQ(enclosed.rejection, "unreachable");
+
+  // At the edge of the known space, a pose is pulled back onto known-empty floor.
+  const Positioning edge = nav.checkPositioning(pose(1.4, 2.75, 0.0));
+  ASSERT_TRUE(edge.accepted) << edge.rejection;
+  EXPECT_TRUE(nav.validAt(edge.pose.x_m, edge.pose.y_m));
+  EXPECT_LE(edge.shift_m, 0.5 + 1e-9);
+
+  // A robot off the map reaches nothing.
+  ASSERT_FALSE(nav.setRobot(Eigen::Vector2d(-3.0, 1.5)));
+  EXPECT_EQ(nav.checkPositioning(pose(0.75, 1.5)).rejection, "unreachable");
+}
+
+TEST(GridNavigator, StraightPathLengthWithinACell)
+{
+  // A 1 m wide corridor along x.
+  PlanningGrid g = makeGrid(140, 30, kOccupied);
+  fillCells(&g, 5, 5, 135, 25, kEmpty);
+  GridNavigator nav = navigatorOn(g);
+  const Eigen::Vector2d robot(0.75, 0.75), goal(6.0, 0.75);
+  ASSERT_TRUE(nav.setRobot(robot));
+  const Positioning p = nav.checkPositioning(pose(goal.x(), goal.y()));
+  ASSERT_TRUE(p.accepted) << p.rejection;
+  EXPECT_NEAR(p.path_length_m, 5.25, kRes);
+  std::vector<Eigen::Vector2d> waypoints;
+  double length = 0.0;
+  ASSERT_TRUE(nav.planPath(robot, goal, &waypoints, &length, nullptr));
+  EXPECT_NEAR(length, 5.25, kRes);
+  EXPECT_EQ(waypoints.size(), 2u);
+  EXPECT_EQ(waypoints.front(), robot);
+  EXPECT_EQ(waypoints.back(), goal);
+
+  // Obliquely across an open room the cell path is octile (about 6 % long here); the simplified one is not.
+  GridNavigator open = navigatorOn(room(100, 80));
+  const Eigen::Vector2d a(1.0, 1.0), b(4.0, 3.0);
+  ASSERT_TRUE(open.setRobot(a));
+  ASSERT_TRUE(open.planPath(a, b, &waypoints, &length, nullptr));
+  EXPECT_EQ(waypoints.size(), 2u);
+  EXPECT_NEAR(length, std::sqrt(13.0), kRes);
+  EXPECT_NEAR(open.checkPositioning(pose(b.x(), b.y())).path_length_m, std::sqrt(13.0), kRes);
+  EXPECT_NEAR(open.gridPathLengthM(80, 60), 1.0 + 2.0 * std::sqrt(2.0), 1e-9);
+}
+
+TEST(GridNavigator, LShapedRouteLengthWithinThreePercent)
+{
+  // Corridors 1 m wide: along x from x = 0.5 to 5.5 m at y in [0.5, 1.5), then up x in [4.5, 5.5) to y = 5.5 m.
+  PlanningGrid g = makeGrid(120, 120, kOccupied);
+  fillCells(&g, 10, 10, 110, 30, kEmpty);
+  fillCells(&g, 90, 10, 110, 110, kEmpty);
+  GridNavigator nav = navigatorOn(g);
+  const Eigen::Vector2d robot(1.0, 1.0), goal(5.0, 5.0);
+  ASSERT_TRUE(nav.setRobot(robot));
+
+  // By hand: the taut string around the inner corner, a disc of radius robot + clearance about the centre of
+  // the corner's occupied cell: two tangents and the arc between them.
+  const Eigen::Vector2d corner(4.475, 1.525);
+  const double radius = 0.30;
+  const Eigen::Vector2d s = robot - corner, t = goal - corner;
+  const double free_side_rad = 2.0 * M_PI - std::acos(s.dot(t) / (s.norm() * t.norm()));
+  const double arc_rad = free_side_rad - std::acos(radius / s.norm()) - std::acos(radius / t.norm());
+  const double expected =
+      std::sqrt(s.squaredNorm() - radius * radius) + std::sqrt(t.squaredNorm() - radius * radius) + radius * arc_rad;
+  ASSERT_NEAR(expected, 7.43, 0.01);
+
+  const Positioning p = nav.checkPositioning(pose(goal.x(), goal.y()));
+  ASSERT_TRUE(p.accepted) << p.rejection;
+  EXPECT_NEAR(p.path_length_m, expected, 0.03 * expected);
+  std::vector<Eigen::Vector2d> waypoints;
+  double length = 0.0;
+  ASSERT_TRUE(nav.planPath(robot, goal, &waypoints, &length, nullptr));
+  EXPECT_NEAR(length, expected, 0.03 * expected);
+  EXPECT_NEAR(length, polylineLength(waypoints), 1e-9);
+  EXPECT_LE(waypoints.size(), 6u);
+  EXPECT_TRUE(segmentsSatisfy(waypoints, [&](double x, double y) { return nav.validAt(x, y); }));
+}
+
+TEST(GridNavigator, StartWithUnseenFootprintCanLeave)
+{
+  const Eigen::Vector2d robot(1.0, 1.5), goal(3.0, 1.5);
+  const double r = GridNavigatorConfig().robot_radius_m;
+  // Within 2 robot radii of the start and not occupied: the most the start rule may use.
+  const auto near_start_or_valid = [&](const GridNavigator& nav)
+  {
+    return [&nav, &robot, r](double x, double y)
+    {
+      int ix = 0, iy = 0;
+      nav.grid().cellOf(x, y, &ix, &iy);
+      return nav.validAt(x, y) ||
+             (!nav.grid().occupied(ix, iy) &&
+              std::hypot(nav.grid().centreX(ix) - robot.x(), nav.grid().centreY(iy) - robot.y()) <= 2.0 * r);
+    };
+  };
+
+  // The floor under the robot was never seen; the map-valid cells begin 0.5 m away.
+  PlanningGrid blind = room(80, 60);
+  fillDisc(&blind, robot, r, kUnseen);
+  GridNavigator nav = navigatorOn(blind);
+  ASSERT_FALSE(nav.validAt(robot.x(), robot.y()));
+  ASSERT_FALSE(nav.validAt(robot.x() + 0.45, robot.y()));
+  ASSERT_TRUE(nav.setRobot(robot));
+  const Positioning p = nav.checkPositioning(pose(goal.x(), goal.y()));
+  ASSERT_TRUE(p.accepted) << p.rejection;
+  EXPECT_EQ(p.shift_m, 0.0);
+  EXPECT_NEAR(p.path_length_m, 2.0, kRes);
+  std::vector<Eigen::Vector2d> waypoints;
+  double length = 0.0;
+  ASSERT_TRUE(nav.planPath(robot, goal, &waypoints, &length, nullptr));
+  EXPECT_NEAR(length, 2.0, kRes);
+  EXPECT_TRUE(segmentsSatisfy(waypoints, near_start_or_valid(nav)));
+  // The footprint counts as seen for searches from this start only.
+  std::string error;
+  EXPECT_FALSE(nav.planPath(goal, robot, &waypoints, &length, &error));
+  EXPECT_NE(error.find("not a valid robot position"), std::string::npos) << error;
+
+  // Partly unseen: a half disc behind the robot, reaching 0.15 m beyond its footprint.
+  PlanningGrid behind = room(80, 60);
+  fillDisc(&behind, robot, r + 0.15, kUnseen, [&](const Eigen::Vector2d& c) { return c.x() < robot.x(); });
+  GridNavigator nav_behind = navigatorOn(behind);
+  ASSERT_FALSE(nav_behind.validAt(robot.x(), robot.y()));
+  ASSERT_TRUE(nav_behind.setRobot(robot));
+  const Positioning q = nav_behind.checkPositioning(pose(goal.x(), goal.y()));
+  ASSERT_TRUE(q.accepted) << q.rejection;
+  EXPECT_NEAR(q.path_length_m, 2.0, kRes);
+  ASSERT_TRUE(nav_behind.planPath(robot, goal, &waypoints, &length, nullptr));
+  EXPECT_TRUE(segmentsSatisfy(waypoints, near_start_or_valid(nav_behind)));
+
+  // Unseen well beyond the footprint: the rule does not bridge it.
+  PlanningGrid lost = room(80, 60);
+  fillDisc(&lost, robot, 0.8, kUnseen);
+  GridNavigator nav_lost = navigatorOn(lost);
+  ASSERT_TRUE(nav_lost.setRobot(robot));
+  EXPECT_EQ(nav_lost.checkPositioning(pose(goal.x(), goal.y())).rejection, "unreachable");
+  EXPECT_FALSE(nav_lost.planPath(robot, goal, &waypoints, &length, &error));
+  EXPECT_EQ(error, "goal unreachable");
+}
+
+TEST(GridNavigator, StartNearWallEscapesButNotThroughIt)
+{
+  // Two rooms split by a wall one cell thick at x in [2.0, 2.05); the robot's centre is 0.075 m from its face.
+  PlanningGrid g = room(80, 60);
+  fillCells(&g, 40, 0, 41, 60, kOccupied);
+  const Eigen::Vector2d robot(1.925, 1.5);
+  GridNavigator nav = navigatorOn(g);
+  ASSERT_FALSE(nav.validAt(robot.x(), robot.y()));
+  ASSERT_TRUE(nav.setRobot(robot));
+  const Positioning own = nav.checkPositioning(pose(1.0, 1.5));
+  ASSERT_TRUE(own.accepted) << own.rejection;
+  EXPECT_NEAR(own.path_length_m, 0.925, kRes);
+  // Escape cells across the wall lie within the escape radius, but no step crosses an occupied cell.
+  const Positioning other = nav.checkPositioning(pose(3.0, 1.5));
+  EXPECT_FALSE(other.accepted);
+  EXPECT_EQ(other.rejection, "unreachable");
+
+  // With a smaller escape radius the robot is stuck: the valid cells begin 0.25 m from it.
+  GridNavigatorConfig tight;
+  tight.start_escape_radius_m = 0.1;
+  GridNavigator stuck = navigatorOn(g, tight);
+  ASSERT_TRUE(stuck.setRobot(robot));
+  EXPECT_EQ(stuck.checkPositioning(pose(1.0, 1.5)).rejection, "unreachable");
+}
+
+// Random rooms with obstacles and unseen patches: every plan agrees with the Dijkstra field and crosses valid
+// cells only.
+TEST(GridNavigator, PlannedPathsCrossOnlyValidCells)
+{
+  std::mt19937 rng(11);
+  int planned = 0, refused = 0;
+  for (int trial = 0; trial < 12; ++trial)
+  {
+    PlanningGrid g = room(90, 80);
+    std::uniform_int_distribution<int> x(1, 88), y(1, 78), size(2, 14);
+    for (int k = 0; k < 14; ++k)
+    {
+      const int ix = x(rng), iy = y(rng);
+      fillCells(&g, ix, iy, ix + size(rng), iy + size(rng), k % 4 == 0 ? kUnseen : kOccupied);
+    }
+    GridNavigator nav = navigatorOn(g);
+    std::vector<std::pair<int, int>> valid;
+    for (int iy = 0; iy < g.height; ++iy)
+      for (int ix = 0; ix < g.width; ++ix)
+        if (nav.validCell(ix, iy))
+          valid.emplace_back(ix, iy);
+    ASSERT_GT(valid.size(), 100u);
+    std::uniform_int_distribution<std::size_t> pick(0, valid.size() - 1);
+    for (int s = 0; s < 3; ++s)
+    {
+      const auto [sx, sy] = valid[pick(rng)];
+      const Eigen::Vector2d start(g.centreX(sx), g.centreY(sy));
+      ASSERT_TRUE(nav.setRobot(start));
+      for (int q = 0; q < 8; ++q)
+      {
+        const auto [gx, gy] = valid[pick(rng)];
+        const Eigen::Vector2d goal(g.centreX(gx), g.centreY(gy));
+        std::vector<Eigen::Vector2d> waypoints;
+        double length = -1.0;
+        const bool ok = nav.planPath(start, goal, &waypoints, &length, nullptr);
+        const double grid_length = nav.gridPathLengthM(gx, gy);
+        ASSERT_EQ(ok, std::isfinite(grid_length));
+        const Positioning p = nav.checkPositioning(pose(goal.x(), goal.y()));
+        if (!ok)
+        {
+          // Positioning may still shift the goal to a reachable cell nearby.
+          EXPECT_TRUE(!p.accepted || p.shift_m > 0.0);
+          ++refused;
+          continue;
+        }
+        ASSERT_TRUE(p.accepted);
+        ++planned;
+        EXPECT_EQ(p.shift_m, 0.0);
+        EXPECT_EQ(waypoints.front(), start);
+        EXPECT_EQ(waypoints.back(), goal);
+        EXPECT_NEAR(length, polylineLength(waypoints), 1e-9);
+        EXPECT_LE(length, grid_length + 1e-9);
+        EXPECT_GE(length, (goal - start).norm() - 1e-9);
+        EXPECT_LE(p.path_length_m, grid_length + 1e-9);
+        EXPECT_TRUE(segmentsSatisfy(waypoints, [&](double px, double py) { return nav.validAt(px, py); }))
+            << "trial " << trial;
+      }
+    }
+  }
+  EXPECT_GT(planned, 100);
+  EXPECT_GT(refused, 0);
+}
+
+TEST(GridNavigator, PlanPathErrorsLeaveOutputsUnchanged)
+{
+  PlanningGrid g = room(80, 60);
+  fillCells(&g, 40, 0, 42, 60, kOccupied);
+  GridNavigator nav = navigatorOn(g);
+  std::vector<Eigen::Vector2d> waypoints{Eigen::Vector2d(9.0, 9.0)};
+  double length = -1.0;
+  std::string error;
+  EXPECT_FALSE(nav.planPath(Eigen::Vector2d(-1.0, 1.0), Eigen::Vector2d(1.0, 1.0), &waypoints, &length, &error));
+  EXPECT_EQ(error, "start outside the map");
+  EXPECT_FALSE(nav.planPath(Eigen::Vector2d(1.0, 1.0), Eigen::Vector2d(1.0, 1e30), &waypoints, &length, &error));
+  EXPECT_EQ(error, "goal outside the map");
+  EXPECT_FALSE(nav.planPath(Eigen::Vector2d(1.0, 1.0), Eigen::Vector2d(2.05, 1.0), &waypoints, &length, &error));
+  EXPECT_NE(error.find("not a valid robot position"), std::string::npos) << error;
+  EXPECT_FALSE(nav.planPath(Eigen::Vector2d(1.0, 1.0), Eigen::Vector2d(3.0, 1.0), &waypoints, &length, &error));
+  EXPECT_EQ(error, "goal unreachable");
+  EXPECT_FALSE(
+      nav.planPath(Eigen::Vector2d(1.0, 1.0), Eigen::Vector2d(std::nan(""), 1.0), &waypoints, &length, nullptr));
+  ASSERT_EQ(waypoints.size(), 1u);
+  EXPECT_EQ(waypoints[0], Eigen::Vector2d(9.0, 9.0));
+  EXPECT_EQ(length, -1.0);
+  // Start and goal in one cell.
+  ASSERT_TRUE(nav.planPath(Eigen::Vector2d(1.01, 1.01), Eigen::Vector2d(1.04, 1.03), &waypoints, &length, &error));
+  EXPECT_EQ(waypoints.size(), 2u);
+  EXPECT_NEAR(length, std::hypot(0.03, 0.02), 1e-12);
+}
+
+TEST(GridNavigator, PositioningNeedsRobotOnCurrentMap)
+{
+  GridNavigator nav = navigatorOn(room(40, 40));
+  EXPECT_THROW(nav.checkPositioning(pose(1.0, 1.0)), std::logic_error);
+  ASSERT_TRUE(nav.setRobot(Eigen::Vector2d(1.0, 1.0)));
+  EXPECT_TRUE(nav.checkPositioning(pose(1.0, 1.0)).accepted);
+  EXPECT_TRUE(std::isfinite(nav.gridPathLengthM(20, 20)));
+  nav.setMap(room(40, 40));
+  EXPECT_THROW(nav.checkPositioning(pose(1.0, 1.0)), std::logic_error);
+  EXPECT_TRUE(std::isinf(nav.gridPathLengthM(20, 20)));
+}
+
+TEST(GridNavigator, FootprintMayOverhangUnseenWhenAllowed)
+{
+  // Known-empty floor x < 2 m, unseen beyond, no walls.
+  PlanningGrid g = makeGrid(80, 60, kUnseen);
+  fillCells(&g, 0, 0, 40, 60, kEmpty);
+  GridNavigatorConfig overhang;
+  overhang.unseen_is_obstacle = false;
+  const GridNavigator strict = navigatorOn(g), lax = navigatorOn(g, overhang);
+  EXPECT_FALSE(strict.validAt(1.9, 1.5));
+  EXPECT_TRUE(lax.validAt(1.9, 1.5));
+  EXPECT_FALSE(lax.validAt(2.1, 1.5));  // the centre itself must be known-empty
+  EXPECT_TRUE(strict.validAt(1.7, 1.5));
+  // Occupied cells keep their clearance either way.
+  g.values[g.index(20, 30)] = kOccupied;
+  EXPECT_FALSE(navigatorOn(g, overhang).validAt(1.0 + 0.3, 1.525));
+  EXPECT_TRUE(navigatorOn(g, overhang).validAt(1.0 + 0.35, 1.525));
+}
+
+}  // namespace
+}  // namespace trinocular_nbv
