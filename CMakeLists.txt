@@ -109,6 +109,8 @@ if(benchmark_FOUND)
   target_link_libraries(sensing_bench trinocular_nbv_core benchmark::benchmark)
   add_executable(mapping_bench bench/mapping_bench.cpp)
   target_link_libraries(mapping_bench trinocular_nbv_core benchmark::benchmark)
+  add_executable(planning_bench bench/planning_bench.cpp)
+  target_link_libraries(planning_bench trinocular_nbv_core benchmark::benchmark)
 endif()
 
 if(CATKIN_ENABLE_TESTING)

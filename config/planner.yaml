@@ -55,11 +55,11 @@ max_range_m: 3.0
 min_range_m: 0.0
 fov_rad: 0.8727
 pan_half_range_rad: 2.7
-# Prediction cells of coarsening x coarsening map cells: 2 is about 4 times faster but closes gaps
-# narrower than 2 cells. Default 1.
+# Prediction cells of coarsening x coarsening map cells: 2 is about 2 times faster, but closes gaps narrower
+# than 2 cells and puts A_k typically 4-11 % off. Default 1.
 coarsening: 1
-# When the field is narrower than a circle, headings +- k * heading_step_rad (k up to heading_tries) are
-# tried too. Defaults 0.35 rad, 2.
+# When the field misses more than a cell at range (the default misses 0.6 deg, 3 cm at 3 m: not), headings
+# +- k * heading_step_rad (k up to heading_tries) are tried too. Defaults 0.35 rad, 2.
 heading_step_rad: 0.35
 heading_tries: 2
 

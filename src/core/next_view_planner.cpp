@@ -62,29 +62,33 @@ NextViewPlanner::NextViewPlanner(const NextViewPlannerConfig& config)
     throw std::invalid_argument("NextViewPlanner: " + reason);
 }
 
-ViewPlan NextViewPlanner::plan(const PlanningGrid& grid, const Pose2D& robot,
-                               const std::optional<Eigen::Vector2d>& target, bool localization_only) const
+ViewPlan NextViewPlanner::plan(const PlanningGrid& grid, const Pose2D& robot, const PlanRequest& request) const
 {
   const Clock::time_point start = Clock::now();
   if (!(std::isfinite(robot.x_m) && std::isfinite(robot.y_m) && std::isfinite(robot.yaw_rad)))
     throw std::invalid_argument("NextViewPlanner::plan: the robot pose is not finite");
   CandidateSet set = generator_.generate(grid, robot);
-  ViewPlan result = evaluate(grid, robot, target, std::move(set.candidates), localization_only);
+  ViewPlan result = evaluate(grid, robot, request, std::move(set.candidates));
   result.segments = std::move(set.segments);
   result.lines = std::move(set.lines);
   result.planning_time_ms = millisecondsSince(start);
   return result;
 }
 
-ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot,
-                                   const std::optional<Eigen::Vector2d>& target, std::vector<CandidateView> candidates,
-                                   bool localization_only) const
+ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot, const PlanRequest& request,
+                                   std::vector<CandidateView> candidates) const
 {
   const Clock::time_point start = Clock::now();
   if (!(std::isfinite(robot.x_m) && std::isfinite(robot.y_m) && std::isfinite(robot.yaw_rad)))
     throw std::invalid_argument("NextViewPlanner::evaluate: the robot pose is not finite");
+  const std::optional<Eigen::Vector2d>& target = request.target;
   if (target && !target->allFinite())
     throw std::invalid_argument("NextViewPlanner::evaluate: the target is not finite");
+  for (const Eigen::Vector2d& p : request.blacklist)
+    if (!p.allFinite())
+      throw std::invalid_argument("NextViewPlanner::evaluate: a blacklist position is not finite");
+  if (!(std::isfinite(request.blacklist_radius_m) && request.blacklist_radius_m >= 0.0))
+    throw std::invalid_argument("NextViewPlanner::evaluate: the blacklist radius must be zero or positive");
 
   ViewPlan result;
   result.candidates = std::move(candidates);
@@ -100,16 +104,28 @@ ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot
   const ViewPredictor predictor(config_.prediction, grid.resolution_m);
   const PredictionGrid prediction_grid = predictor.prepare(grid);
   result.prediction_time_ms += millisecondsSince(prediction_start);
-  const bool full_circle = config_.prediction.fov_rad + 2.0 * config_.prediction.pan_half_range_rad >= 2.0 * M_PI;
+  // The default wedge (pan +-2.7 rad) leaves a 0.6 deg sliver, 3 cm at 3 m: less than a cell, so turning
+  // the heading would gain nothing.
+  const double blind_rad = 2.0 * M_PI - config_.prediction.fov_rad - 2.0 * config_.prediction.pan_half_range_rad;
+  const bool full_circle = blind_rad * config_.prediction.max_range_m < grid.resolution_m;
 
   double best_gain = 0.0;
   bool any_positioned = false;
   for (CandidateView& candidate : result.candidates)
   {
-    if (localization_only && candidate.kind != CandidateKind::kLocalization)
+    if (request.localization_only && candidate.kind != CandidateKind::kLocalization)
     {
       candidate.rejected = true;
       candidate.rejection = "a localization view was requested";
+      continue;
+    }
+    const Eigen::Vector2d position(candidate.pose.x_m, candidate.pose.y_m);
+    if (std::any_of(request.blacklist.begin(), request.blacklist.end(), [&](const Eigen::Vector2d& p) {
+          return (p - position).norm() <= request.blacklist_radius_m;
+        }))
+    {
+      candidate.rejected = true;
+      candidate.rejection = "blacklisted (navigation aborted near here)";
       continue;
     }
     positioning_start = Clock::now();
@@ -149,7 +165,7 @@ ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot
   result.chosen = decision_.decide(&result.candidates);
   if (!any_positioned || !result.chosen)
     result.status = PlanStatus::kNoCandidate;
-  else if (best_gain <= config_.min_gain_cells && !localization_only)
+  else if (best_gain <= config_.min_gain_cells && !request.localization_only)
   {
     result.status = PlanStatus::kComplete;
     result.chosen.reset();

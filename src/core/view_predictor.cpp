@@ -14,7 +14,7 @@ namespace
 
 constexpr uint8_t kBlocking = 0x80;
 constexpr uint8_t kWeightMask = 0x7f;
-constexpr int kMaxCoarsening = 11;     // 11 * 11 map cells still fit the 7 weight bits
+constexpr int kMaxCoarsening = 11;  // 11 * 11 map cells still fit the 7 weight bits
 constexpr double kMaxRangeCells = 1000.0;
 constexpr double kMaxCellIndex = 1e8;  // farther poses are refused: cell indices times coarsening must fit an int
 constexpr double kTwoPi = 2.0 * M_PI;
@@ -44,95 +44,44 @@ int ceilInt(double x)
 
 /**
  * The hot loop. Reads rows b..last of a column from the cursor (on row b) on, adds the weights of rows cb..ce
- * and stops after the first blocking cell. Returns the row after the last one read; *blocked: whether that
- * one blocks. The weight of a cell that does not block is its value, so counted rows are summed four at a
- * time and checked for a blocking cell at once, redone one by one only when the group holds one. The
- * short stretches (the last 0..3 counted rows, the 0..2 rows around them that may only block) are read
- * whole and masked: their loops' exits would be mispredicted in most columns. Reading up to kOverread rows
- * past the scan is safe: PredictionGrid's margin leaves room.
+ * and stops after the first blocking cell. Returns the row after the last one read, with the cursor on it;
+ * *blocked: whether the last one read blocks. The weight of a cell that does not block is its value, so
+ * counted rows are summed four at a time and checked for a blocking cell at once, and redone one by one only
+ * when the group holds one.
  */
-constexpr int kOverread = 3;
 template <class Cursor>
 int scanRows(Cursor* cursor, int b, int last, int cb, int ce, uint64_t* weight, bool* blocked)
 {
   Cursor c = *cursor;  // a local copy, kept in registers
   uint64_t sum = 0;
-  const auto mask = [](bool keep) { return keep ? 0xffu : 0u; };
+  bool stop = false;
   const int end = std::min(ce, last);
-  const int lead = std::max(0, std::min(cb, last + 1) - b);  // rows before the counted ones
-  if (lead > 0)
-  {
-    if (lead <= 2 && !((c.value(0) | (c.value(1) & mask(lead > 1))) & kBlocking))
-    {
-      b += lead;
-      c.skip(lead);
-    }
-    else
-      for (; b < cb && b <= last; ++b, c.next())
-        if (c.value() & kBlocking)
-          goto stop;
-  }
-  for (; b + 3 <= end; b += 4, c.skip(4))
+  for (; !stop && b <= last && b < cb; ++b, c.next())
+    stop = (c.value() & kBlocking) != 0;
+  for (; !stop && b + 3 <= end; b += 4, c.skip(4))
   {
     const unsigned c0 = c.value(0), c1 = c.value(1), c2 = c.value(2), c3 = c.value(3);
     if ((c0 | c1 | c2 | c3) & kBlocking)
-      goto one_by_one;
+      break;
     sum += c0 + c1 + c2 + c3;
   }
-  if (b <= end)
-  {
-    const int left = end - b + 1;  // 1..3
-    const unsigned c0 = c.value(0), c1 = c.value(1) & mask(left > 1), c2 = c.value(2) & mask(left > 2);
-    if ((c0 | c1 | c2) & kBlocking)
-      goto one_by_one;
-    sum += c0 + c1 + c2;
-    b += left;
-    c.skip(left);
-  }
-  if (b <= last)
-  {
-    const int trail = last - b + 1;
-    if (trail <= 2 && !((c.value(0) | (c.value(1) & mask(trail > 1))) & kBlocking))
-    {
-      b += trail;
-      c.skip(trail);
-    }
-    else
-      for (; b <= last; ++b, c.next())
-        if (c.value() & kBlocking)
-          goto stop;
-  }
-  *blocked = false;
-  *cursor = c;
-  *weight += sum;
-  return b;
-one_by_one:
-  for (; b <= end; ++b, c.next())
+  for (; !stop && b <= end; ++b, c.next())
   {
     const uint8_t v = c.value();
     sum += v & kWeightMask;
-    if (v & kBlocking)
-      goto stop;
+    stop = (v & kBlocking) != 0;
   }
-  for (; b <= last; ++b, c.next())
-    if (c.value() & kBlocking)
-      goto stop;
-  *blocked = false;
+  for (; !stop && b <= last; ++b, c.next())
+    stop = (c.value() & kBlocking) != 0;
   *cursor = c;
   *weight += sum;
+  *blocked = stop;
   return b;
-stop:
-  c.next();
-  *blocked = true;
-  *cursor = c;
-  *weight += sum;
-  return b + 1;
 }
 
-/**
- * scanRows() on the grid itself, not inlined: inside the large sweep the compiler ran out of registers and
- * kept the cursor in memory, a store and a reload per cell.
- */
+// Cell access for a sweep, (i, k) in prediction cells from the sensor's cell. at(i, k, di, dk) gives a
+// cursor on cell (i, k) that steps by (di, dk); scan() runs scanRows() from it.
+
 struct DirectCursor
 {
   const uint8_t* cell;
@@ -142,14 +91,13 @@ struct DirectCursor
   void next() { cell += step; }
   void skip(int k) { cell += k * step; }
 };
+/// scanRows() on the grid itself, not inlined: inside the large sweep the compiler ran out of registers and
+/// kept the cursor in memory, a store and a reload per cell.
 __attribute__((noinline)) int scanDirect(DirectCursor* cursor, int b, int last, int cb, int ce, uint64_t* weight,
                                          bool* blocked)
 {
   return scanRows(cursor, b, last, cb, ce, weight, blocked);
 }
-
-// Cell access for a sweep, (i, k) in prediction cells from the sensor's cell. at(i, k, di, dk) gives a
-// cursor on cell (i, k) that steps by (di, dk).
 
 /// A query whose whole disc lies inside the prepared grid.
 struct DirectAccess
@@ -221,11 +169,11 @@ struct OutsideAccess
 /// One column of an octant: its extent in u, and its row bounds.
 struct Column
 {
-  double u0;      // near edge, from the sensor (0 for the sensor's own column) [cells]
-  double u1;      // far edge [cells]
-  double uc;      // centres [cells]
-  int scan_top;   // last row whose square may reach into the disc, at most the octant's diagonal
-  int low;        // counted rows: centres in the octant and within the range ring
+  double u0;     // near edge, from the sensor (0 for the sensor's own column) [cells]
+  double u1;     // far edge [cells]
+  double uc;     // centres [cells]
+  int scan_top;  // last row whose square may reach into the disc, at most the octant's diagonal
+  int low;       // counted rows: centres in the octant and within the range ring
   int high;
 };
 
@@ -274,20 +222,13 @@ struct OctantFrame
   int su;
   int sv;
 };
-constexpr OctantFrame kOctants[8] = {{false, 1, 1},  {true, 1, 1},   {true, 1, -1}, {false, -1, 1},
+constexpr OctantFrame kOctants[8] = {{false, 1, 1},   {true, 1, 1},   {true, 1, -1}, {false, -1, 1},
                                      {false, -1, -1}, {true, -1, -1}, {true, -1, 1}, {false, 1, -1}};
 
-/**
- * The lit directions of octant k at the start: the part of the bearing wedge [start, start + width] in it. A
- * wedge wider than 7/8 of a turn may leave a gap inside one octant (the default's is 0.6 deg wide); that
- * octant is lit whole and *gap gets the slopes (lo, hi) whose centres are not counted. Lighting the gap
- * changes nothing else, as a blocking cell there hides what it hides either way, and it spares a second,
- * nearly identical interval in every column. Without a gap, *gap is empty (lo > hi).
- */
-void initialLight(int k, bool full_circle, double start_rad, double width_rad, IntervalList* lit, Interval* gap)
+/// The lit directions of octant k at the start: the part of the bearing wedge [start, start + width] in it.
+void initialLight(int k, bool full_circle, double start_rad, double width_rad, IntervalList* lit)
 {
   lit->clear();
-  *gap = {1.0, 0.0};
   if (full_circle)
   {
     lit->push(0.0, 1.0);
@@ -295,44 +236,35 @@ void initialLight(int k, bool full_circle, double start_rad, double width_rad, I
   }
   const double o0 = k * M_PI / 4.0, o1 = (k + 1) * M_PI / 4.0;
   // Octant bearing to slope: tan of the angle from the octant's v = 0 side.
-  const auto slope = [&](double bearing) {
+  const auto slope = [&](double bearing)
+  {
     if (bearing <= o0)
       return k % 2 == 0 ? 0.0 : 1.0;
     if (bearing >= o1)
       return k % 2 == 0 ? 1.0 : 0.0;
     return std::tan(k % 2 == 0 ? bearing - o0 : o1 - bearing);
   };
-  Interval pieces[2];
-  int count = 0;
   for (const double shift : {-kTwoPi, 0.0})  // start is in [0, 2 pi): the wedge may wrap past 2 pi
   {
     const double b0 = std::max(start_rad + shift, o0), b1 = std::min(start_rad + shift + width_rad, o1);
     if (b0 < b1)
     {
       const double s0 = slope(b0), s1 = slope(b1);
-      pieces[count++] = {std::min(s0, s1), std::max(s0, s1)};
+      lit->push(std::min(s0, s1), std::max(s0, s1));
     }
   }
-  if (count == 2 && pieces[0].lo > pieces[1].lo)
-    std::swap(pieces[0], pieces[1]);
-  if (count == 2)
-  {
-    *gap = {pieces[0].hi, pieces[1].lo};
-    pieces[0].hi = pieces[1].hi;
-  }
-  if (count > 0)
-    lit->push(pieces[0].lo, pieces[0].hi);
+  if (lit->size() == 2 && (*lit)[0].lo > (*lit)[1].lo)
+    std::swap((*lit)[0], (*lit)[1]);
 }
 
 /**
  * Sweeps one octant and returns the weight of the counted visible cells; with kList, also appends them to
  * list as (i, k) from the sensor's cell. fx, fy is the sensor's position in its cell [cells], ranges in cells.
- * lit holds the initial light and is used up; centres at slopes strictly inside gap are not counted; next and
- * columns are scratch.
+ * lit holds the initial light and is used up; next and columns are scratch.
  */
 template <bool kList, class Access>
 uint64_t sweepOctant(int octant, const Access& access, double fx, double fy, double range, double min_range,
-                     const Interval& gap, IntervalList* lit, IntervalList* next, std::vector<Column>* columns,
+                     IntervalList* lit, IntervalList* next, std::vector<Column>* columns,
                      std::vector<std::pair<int, int>>* list)
 {
   const OctantFrame& o = kOctants[octant];
@@ -346,7 +278,7 @@ uint64_t sweepOctant(int octant, const Access& access, double fx, double fy, dou
   const double range2 = range * range, min_range2 = min_range * min_range;
   const double centre_offset = 0.5 - vb;
   const auto vc = [centre_offset](int b) { return b + centre_offset; };  // v of the centre of row b
-  const auto v0 = [vb](int b) { return b - vb; };         // v of its lower edge
+  const auto v0 = [vb](int b) { return b - vb; };                        // v of its lower edge
 
   // Rows whose centres lie in the octant: from octant_low, and up to the diagonal, octant_high + a in column a
   // (u and v of the centres both grow by one per column and row).
@@ -443,32 +375,21 @@ uint64_t sweepOctant(int octant, const Access& access, double fx, double fy, dou
         first = std::max(first, 1);
         cb = std::max(cb, 1);
       }
-      // Rows whose centres lie in the wedge's gap, [hole_b, hole_e], are not counted (same tests as above).
-      int hole_b = 0, hole_e = -1;
-      if (gap.lo < gap.hi)
-      {
-        hole_b = floorInt(gap.lo * uc - centre_offset) + 1;
-        hole_e = ceilInt(gap.hi * uc - centre_offset) - 1;
-      }
       double lit_from = in.lo;  // start of the light not yet shadowed by this column
       auto cursor = access.at(ia * a + ib * first, ka * a + kb * first, ib, kb);
       for (int b = first; b <= last;)
       {
-        // Up to the hole's end, counted rows stop before the hole; after it, they start past it.
-        const bool before_hole = b <= hole_e && hole_b <= hole_e;
-        const int stretch_last = before_hole ? std::min(last, hole_e) : last;
-        const int scb = before_hole ? cb : std::max(cb, hole_e + 1);
-        const int sce = before_hole ? std::min(ce, hole_b - 1) : ce;
         bool blocked = false;
-        const int stop = access.scan(&cursor, b, stretch_last, scb, sce, &weight, &blocked);
+        const int stop = access.scan(&cursor, b, last, cb, ce, &weight, &blocked);
         if (kList)
-          for (int r = std::max(b, scb); r < std::min(stop, sce + 1); ++r)
+          for (int r = std::max(b, cb); r < std::min(stop, ce + 1); ++r)
             list->emplace_back(ia * a + ib * r, ka * a + kb * r);
         b = stop;
         if (!blocked)
-          continue;
+          break;
         // A blocking cell: its square, corner to corner (a column starting at the sensor sees it from u = 0),
-        // leaves the next column unlit, and hides the cells above it whose centres it covers.
+        // leaves the next column unlit. It hides nothing more in its own column: a line at a slope of at most
+        // 1 enters a column at most half a cell below the centre it leads to, so inside that centre's cell.
         const double bottom = v0(b - 1), top = bottom + 1.0;
         const double smin = bottom >= 0.0 ? bottom / u1 : (u0 > 0.0 ? bottom / u0 : -kInf);
         const double smax = top > 0.0 ? (u0 > 0.0 ? top / u0 : kInf) : top / u1;
@@ -476,8 +397,6 @@ uint64_t sweepOctant(int octant, const Access& access, double fx, double fy, dou
         if (gap_end > lit_from)
           next->push(lit_from, gap_end);
         lit_from = std::max(lit_from, smax);
-        const double hidden_up_to = smax * uc - centre_offset;  // rows up to here have centres at slopes <= smax
-        cb = hidden_up_to >= ce ? ce + 1 : std::max({cb, b, floorInt(hidden_up_to) + 1});
       }
       if (lit_from < in.hi)
         next->push(lit_from, in.hi);
@@ -524,7 +443,7 @@ struct ViewPredictor::Query
 };
 
 ViewPredictor::ViewPredictor(const ViewPredictorConfig& config, double resolution_m)
-  : config_(config), resolution_m_(resolution_m)
+    : config_(config), resolution_m_(resolution_m)
 {
   const std::string error = config_.validate();
   if (!error.empty())
@@ -536,15 +455,15 @@ ViewPredictor::ViewPredictor(const ViewPredictorConfig& config, double resolutio
   if (range_cells_ > kMaxRangeCells)
     throw std::invalid_argument(format("max_range_m %.2f is %.0f prediction cells, more than 1000: raise coarsening",
                                        config_.max_range_m, range_cells_));
-  margin_ = static_cast<int>(std::ceil(range_cells_)) + 1 + kOverread;
+  margin_ = static_cast<int>(std::ceil(range_cells_)) + 1;
   full_circle_ = config_.fov_rad + 2.0 * config_.pan_half_range_rad >= kTwoPi;
 }
 
 PredictionGrid ViewPredictor::prepare(const PlanningGrid& grid) const
 {
   if (std::abs(grid.resolution_m - resolution_m_) > 1e-9 * resolution_m_)
-    throw std::invalid_argument(format("grid resolution %.4f m differs from the predictor's %.4f m",
-                                       grid.resolution_m, resolution_m_));
+    throw std::invalid_argument(
+        format("grid resolution %.4f m differs from the predictor's %.4f m", grid.resolution_m, resolution_m_));
   if (grid.width < 0 || grid.height < 0 ||
       grid.values.size() != static_cast<std::size_t>(grid.width) * static_cast<std::size_t>(grid.height))
     throw std::invalid_argument("grid values do not match width * height");
@@ -567,7 +486,8 @@ PredictionGrid ViewPredictor::prepare(const PlanningGrid& grid) const
   const int w = grid.width;
   std::vector<int8_t> unseen_row(static_cast<std::size_t>(w) + 2, -1);
   std::vector<int8_t> rows[3] = {unseen_row, unseen_row, unseen_row};
-  const auto load = [&](int iy, std::vector<int8_t>* row) {
+  const auto load = [&](int iy, std::vector<int8_t>* row)
+  {
     if (iy < 0 || iy >= grid.height)
       *row = unseen_row;
     else
@@ -597,10 +517,13 @@ PredictionGrid ViewPredictor::prepare(const PlanningGrid& grid) const
       if (iy % f == 0)  // the first map row of this prediction row: start from the map cells outside the grid
         for (int cx = 0; cx < cw; ++cx)
           out_row[cx] = static_cast<uint8_t>(f * f - std::min(f, grid.width - cx * f) * std::min(f, grid.height - iy));
-      for (int ix = 0; ix < w; ++ix)
+      for (int cx = 0, ix = 0; cx < cw; ++cx)
       {
-        const uint8_t flag = flags[static_cast<std::size_t>(ix)];
-        out_row[ix / f] = static_cast<uint8_t>((out_row[ix / f] | (flag & kBlocking)) + (flag & kWeightMask));
+        unsigned cell = out_row[cx];
+        for (const int end = std::min(w, ix + f); ix < end; ++ix)
+          cell = (cell | (flags[static_cast<std::size_t>(ix)] & kBlocking)) +
+                 (flags[static_cast<std::size_t>(ix)] & kWeightMask);
+        out_row[cx] = static_cast<uint8_t>(cell);
       }
     }
     load(iy + 2, &rows[iy % 3]);  // the row below iy is no longer needed
@@ -622,7 +545,8 @@ ViewPredictor::Query ViewPredictor::query(const PredictionGrid& grid, const Pose
   if (std::abs(u) > kMaxCellIndex || std::abs(v) > kMaxCellIndex)
     throw std::invalid_argument("sensor pose too far from the grid");
   Query q;
-  const auto split = [](double w, int* cell, double* offset) {
+  const auto split = [](double w, int* cell, double* offset)
+  {
     const double fw = std::floor(w);
     *offset = std::round((w - fw) * kSubcellParts) / kSubcellParts;
     *cell = static_cast<int>(fw);
@@ -652,10 +576,10 @@ uint64_t ViewPredictor::sweep(const PredictionGrid& grid, const Query& q, std::v
   const double min_range_cells = config_.min_range_m / cell_m_;
   const double width_rad = config_.fov_rad + 2.0 * config_.pan_half_range_rad;
   IntervalList lit, next;
-  Interval gap;
   std::vector<Column> columns;
   columns.reserve(static_cast<std::size_t>(range_cells_) + 2);
-  const auto run = [&](const auto& access) {
+  const auto run = [&](const auto& access)
+  {
     uint64_t weight = 0;
     // The sensor's own cell: counted whatever the heading (the robot stands on it), never blocking.
     const double own_x = 0.5 - q.fx, own_y = 0.5 - q.fy;
@@ -667,9 +591,9 @@ uint64_t ViewPredictor::sweep(const PredictionGrid& grid, const Query& q, std::v
     }
     for (int octant = 0; octant < 8; ++octant)
     {
-      initialLight(octant, full_circle_, q.wedge_start_rad, width_rad, &lit, &gap);
-      weight += sweepOctant<kList>(octant, access, q.fx, q.fy, range_cells_, min_range_cells, gap, &lit, &next,
-                                   &columns, list);
+      initialLight(octant, full_circle_, q.wedge_start_rad, width_rad, &lit);
+      weight +=
+          sweepOctant<kList>(octant, access, q.fx, q.fy, range_cells_, min_range_cells, &lit, &next, &columns, list);
     }
     return weight;
   };

@@ -254,17 +254,23 @@ private:
   void planNow()
   {
     PlanView::Response response;
-    plan(&response);
+    plan(PlanView::Request(), &response);
   }
 
-  bool planService(PlanView::Request&, PlanView::Response& response)
+  bool planService(PlanView::Request& request, PlanView::Response& response)
   {
-    plan(&response);
+    plan(request, &response);
     return true;
   }
 
-  void plan(PlanView::Response* response)
+  void plan(const PlanView::Request& service_request, PlanView::Response* response)
   {
+    PlanRequest request;
+    request.localization_only = service_request.localization_only;
+    if (service_request.blacklist_radius_m > 0.0)
+      request.blacklist_radius_m = service_request.blacklist_radius_m;
+    for (const geometry_msgs::Point& p : service_request.blacklist)
+      request.blacklist.emplace_back(p.x, p.y);
     std::shared_ptr<const PlanningGrid> grid;
     std::shared_ptr<const NextViewPlanner> planner;
     ros::Time map_stamp;
@@ -295,7 +301,8 @@ private:
     ViewPlan plan;
     try
     {
-      plan = planner->plan(*grid, *robot, target);
+      request.target = target;
+      plan = planner->plan(*grid, *robot, request);
     }
     catch (const std::exception& e)
     {

@@ -17,6 +17,7 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
+#include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/Float64.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
@@ -152,6 +153,7 @@ private:
     pan_pub_ = nh.advertise<std_msgs::Float64>("head/pan/command", 1);
     tilt_pub_ = nh.advertise<std_msgs::Float64>("head/tilt/command", 1);
     local_map_pub_ = nh.advertise<LocalMap>("local_map", 1);
+    local_map_cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("local_map/cloud", 1);
     joint_sub_ = nh.subscribe("joint_states", 50, &ViewAcquisitionNodelet::jointStates, this);
     server_ = std::make_unique<actionlib::SimpleActionServer<AcquireViewAction>>(
         nh, "acquire_view", [this](const AcquireViewGoalConstPtr& goal) { execute(*goal); }, false);
@@ -324,6 +326,9 @@ private:
     local_map->cloud.header.frame_id = base_frame_;
     local_map->cloud.header.stamp = capture_stamp;
     local_map_pub_.publish(local_map);
+    // The local map's own cloud for RViz, shared, not copied: the aliasing pointer keeps the map alive.
+    if (local_map_cloud_pub_.getNumSubscribers() > 0)
+      local_map_cloud_pub_.publish(boost::shared_ptr<const sensor_msgs::PointCloud2>(local_map, &local_map->cloud));
     result->stamp = capture_stamp;
     result->views = static_cast<std::uint32_t>(plan.size());
     result->points = static_cast<std::uint32_t>(assembler->points());
@@ -520,7 +525,7 @@ private:
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Subscriber joint_sub_, cloud_sub_;
-  ros::Publisher pan_pub_, tilt_pub_, local_map_pub_;
+  ros::Publisher pan_pub_, tilt_pub_, local_map_pub_, local_map_cloud_pub_;
   std::unique_ptr<actionlib::SimpleActionServer<AcquireViewAction>> server_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::WallTimer diagnostics_timer_;

@@ -46,7 +46,7 @@ TEST(NextViewPlanner, ChoosesAReachableCollisionFreeViewThatRevealsSomething)
   const PlanningGrid grid = roomWithDoor(false);
   const NextViewPlanner planner;
   const Pose2D robot{ 1.5, 3.0, 0.0 };
-  const ViewPlan plan = planner.plan(grid, robot, std::nullopt);
+  const ViewPlan plan = planner.plan(grid, robot);
   ASSERT_EQ(plan.status, PlanStatus::kPlanned);
   ASSERT_TRUE(plan.chosen.has_value());
   const CandidateView& chosen = plan.candidates[*plan.chosen];
@@ -86,7 +86,7 @@ TEST(NextViewPlanner, AFullyKnownClosedRoomIsComplete)
   for (int8_t& v : grid.values)
     if (v < 0)
       v = 100;
-  const ViewPlan plan = NextViewPlanner().plan(grid, Pose2D{ 1.5, 3.0, 0.0 }, std::nullopt);
+  const ViewPlan plan = NextViewPlanner().plan(grid, Pose2D{ 1.5, 3.0, 0.0 });
   EXPECT_EQ(plan.status, PlanStatus::kComplete);
   EXPECT_FALSE(plan.chosen.has_value());
 }
@@ -102,7 +102,7 @@ TEST(NextViewPlanner, AnEnclosedRobotHasNoCandidate)
       if (d >= 0.8 && d <= 0.9)
         grid.values[grid.index(ix, iy)] = 100;
     }
-  const ViewPlan plan = NextViewPlanner().plan(grid, Pose2D{ 2.0, 3.0, 0.0 }, std::nullopt);
+  const ViewPlan plan = NextViewPlanner().plan(grid, Pose2D{ 2.0, 3.0, 0.0 });
   EXPECT_NE(plan.status, PlanStatus::kPlanned);
   EXPECT_FALSE(plan.chosen.has_value());
   for (const CandidateView& c : plan.candidates)
@@ -121,7 +121,9 @@ TEST(NextViewPlanner, TheTargetWeightPullsTheViewTowardsTheTarget)
     NextViewPlannerConfig config;
     config.decision.w1 = w1;
     config.decision.w2 = w2;
-    const ViewPlan plan = NextViewPlanner(config).plan(grid, robot, target);
+    PlanRequest request;
+    request.target = target;
+    const ViewPlan plan = NextViewPlanner(config).plan(grid, robot, request);
     EXPECT_EQ(plan.status, PlanStatus::kPlanned);
     for (const CandidateView& c : plan.candidates)
       if (!c.rejected)
@@ -140,7 +142,9 @@ TEST(NextViewPlanner, TheTargetWeightPullsTheViewTowardsTheTarget)
 TEST(NextViewPlanner, LocalizationOnlyKeepsLocalizationCandidates)
 {
   const PlanningGrid grid = roomWithDoor(false);
-  const ViewPlan plan = NextViewPlanner().plan(grid, Pose2D{ 1.5, 3.0, 0.0 }, std::nullopt, true);
+  PlanRequest request;
+  request.localization_only = true;
+  const ViewPlan plan = NextViewPlanner().plan(grid, Pose2D{ 1.5, 3.0, 0.0 }, request);
   ASSERT_TRUE(plan.chosen.has_value()) << "the room's corners give localization views";
   EXPECT_EQ(plan.candidates[*plan.chosen].kind, CandidateKind::kLocalization);
   for (const CandidateView& c : plan.candidates)
@@ -148,6 +152,28 @@ TEST(NextViewPlanner, LocalizationOnlyKeepsLocalizationCandidates)
     {
       EXPECT_TRUE(c.rejected);
     }
+}
+
+TEST(NextViewPlanner, BlacklistedPlacesAreNotChosenAgain)
+{
+  const PlanningGrid grid = roomWithDoor(false);
+  const NextViewPlanner planner;
+  const Pose2D robot{ 1.5, 3.0, 0.0 };
+  const ViewPlan first = planner.plan(grid, robot);
+  ASSERT_TRUE(first.chosen.has_value());
+  const CandidateView& aborted = first.candidates[*first.chosen];
+  PlanRequest request;
+  request.blacklist = { Eigen::Vector2d(aborted.pose.x_m, aborted.pose.y_m) };
+  request.blacklist_radius_m = 0.5;
+  const ViewPlan second = planner.plan(grid, robot, request);
+  ASSERT_TRUE(second.chosen.has_value());
+  const CandidateView& next = second.candidates[*second.chosen];
+  EXPECT_GT(std::hypot(next.pose.x_m - aborted.pose.x_m, next.pose.y_m - aborted.pose.y_m), 0.5);
+  EXPECT_LE(next.score, aborted.score) << "the next best, not a better one";
+  bool any_blacklisted = false;
+  for (const CandidateView& c : second.candidates)
+    any_blacklisted |= c.rejected && c.rejection.find("blacklisted") != std::string::npos;
+  EXPECT_TRUE(any_blacklisted);
 }
 
 TEST(NextViewPlanner, RefusesInvalidInput)
@@ -160,11 +186,20 @@ TEST(NextViewPlanner, RefusesInvalidInput)
   EXPECT_THROW(NextViewPlanner{ config }, std::invalid_argument);
   const NextViewPlanner planner;
   const PlanningGrid grid = roomWithDoor(false);
-  EXPECT_THROW(planner.plan(grid, Pose2D{ std::nan(""), 3.0, 0.0 }, std::nullopt), std::invalid_argument);
-  EXPECT_THROW(planner.plan(grid, Pose2D{ 1.5, 3.0, 0.0 }, Eigen::Vector2d(INFINITY, 0.0)), std::invalid_argument);
+  const Pose2D robot{ 1.5, 3.0, 0.0 };
+  EXPECT_THROW(planner.plan(grid, Pose2D{ std::nan(""), 3.0, 0.0 }), std::invalid_argument);
+  PlanRequest request;
+  request.target = Eigen::Vector2d(INFINITY, 0.0);
+  EXPECT_THROW(planner.plan(grid, robot, request), std::invalid_argument);
+  request = PlanRequest();
+  request.blacklist = { Eigen::Vector2d(NAN, 0.0) };
+  EXPECT_THROW(planner.plan(grid, robot, request), std::invalid_argument);
+  request = PlanRequest();
+  request.blacklist_radius_m = -1.0;
+  EXPECT_THROW(planner.plan(grid, robot, request), std::invalid_argument);
   PlanningGrid malformed = grid;
   malformed.values.pop_back();
-  EXPECT_THROW(planner.plan(malformed, Pose2D{ 1.5, 3.0, 0.0 }, std::nullopt), std::invalid_argument);
+  EXPECT_THROW(planner.plan(malformed, robot), std::invalid_argument);
 }
 
 }  // namespace

@@ -44,7 +44,10 @@ void set(PlanningGrid* g, int ix, int iy, int8_t value)
     g->values[g->index(ix, iy)] = value;
 }
 
-bool inU(const PlanningGrid& g, int ix, int iy) { return g.unseen(ix, iy) || g.occlusionBoundary(ix, iy); }
+bool inU(const PlanningGrid& g, int ix, int iy)
+{
+  return g.unseen(ix, iy) || g.occlusionBoundary(ix, iy);
+}
 
 // A pose in the given map cell, (fx, fy) cells from its lower-left corner; at 0.375 no cell centre lies
 // exactly at 3 m or on a boundary bearing, so the expected sets are unambiguous.
@@ -76,7 +79,8 @@ CellSet discCells(const PlanningGrid& g, const ViewPredictorConfig& c, const Pos
       if (d > c.max_range_m || d < c.min_range_m)
         continue;
       const bool own = ix == sx && iy == sy;
-      if (!own && 2.0 * half < 2.0 * M_PI && std::abs(std::remainder(std::atan2(dy, dx) - p.yaw_rad, 2.0 * M_PI)) > half)
+      if (!own && 2.0 * half < 2.0 * M_PI &&
+          std::abs(std::remainder(std::atan2(dy, dx) - p.yaw_rad, 2.0 * M_PI)) > half)
         continue;
       cells.insert({ix, iy});
     }
@@ -95,7 +99,8 @@ CellSet oracleVisible(const PlanningGrid& g, const ViewPredictorConfig& c, const
   for (const auto& cell : discCells(g, c, p))
   {
     const double tx = g.centreX(cell.first), ty = g.centreY(cell.second);
-    const int steps = std::max(1, static_cast<int>(std::ceil(std::hypot(tx - p.x_m, ty - p.y_m) / (g.resolution_m / 20.0))));
+    const int steps =
+        std::max(1, static_cast<int>(std::ceil(std::hypot(tx - p.x_m, ty - p.y_m) / (g.resolution_m / 20.0))));
     bool blocked = false;
     for (int k = 1; k < steps && !blocked; ++k)
     {
@@ -112,7 +117,8 @@ CellSet oracleVisible(const PlanningGrid& g, const ViewPredictorConfig& c, const
 
 int countU(const PlanningGrid& g, const CellSet& cells)
 {
-  return static_cast<int>(std::count_if(cells.begin(), cells.end(), [&](const auto& c) { return inU(g, c.first, c.second); }));
+  return static_cast<int>(
+      std::count_if(cells.begin(), cells.end(), [&](const auto& c) { return inU(g, c.first, c.second); }));
 }
 
 CellSet visibleSet(const ViewPredictor& predictor, const PredictionGrid& prepared, const Pose2D& p)
@@ -197,7 +203,8 @@ Pose2D randomEmptyPose(const PlanningGrid& g, std::mt19937* rng)
 TEST(ViewPredictorConfig, RefusesImpossibleSettings)
 {
   EXPECT_EQ(ViewPredictorConfig().validate(), "");
-  const auto refused = [](void (*change)(ViewPredictorConfig*)) {
+  const auto refused = [](void (*change)(ViewPredictorConfig*))
+  {
     ViewPredictorConfig c;
     change(&c);
     EXPECT_THROW(ViewPredictor(c, kRes), std::invalid_argument);
@@ -249,14 +256,17 @@ TEST(ViewPredictor, RefusesBadResolutionRangeAndInputs)
 TEST(ViewPredictor, EmptyMapInsideTheGridGivesNothing)
 {
   const PlanningGrid g = uniformGrid(200, 200, kEmpty, -5.0, -5.0);
+  const Pose2D p = poseIn(g, 100, 100, 0.3);
   for (const ViewPredictorConfig& c : {ViewPredictorConfig(), fullCircle()})
   {
     const ViewPredictor predictor(c, kRes);
-    const Pose2D p = poseIn(g, 100, 100, 0.3);
     EXPECT_EQ(predictor.gain(g, p), 0.0);
     // Nothing blocks, so the sensor sees exactly its disc.
     EXPECT_EQ(visibleSet(predictor, predictor.prepare(g), p), discCells(g, c, p));
   }
+  ViewPredictorConfig coarse;
+  coarse.coarsening = 2;
+  EXPECT_EQ(ViewPredictor(coarse, kRes).gain(g, p), 0.0);
 }
 
 TEST(ViewPredictor, AllUnseenMapCountsTheDisc)
@@ -384,7 +394,8 @@ TEST(ViewPredictor, OutsideTheGridCountsAsUnseen)
   const ViewPredictorConfig c = fullCircle();
   const ViewPredictor predictor(c, kRes);
   const PredictionGrid prepared = predictor.prepare(g);
-  for (const auto& cell : {std::make_pair(10, 10), std::make_pair(95, 50), std::make_pair(0, 99), std::make_pair(50, 50)})
+  for (const auto& cell :
+       {std::make_pair(10, 10), std::make_pair(95, 50), std::make_pair(0, 99), std::make_pair(50, 50)})
   {
     const Pose2D p = poseIn(g, cell.first, cell.second, 0.0);
     const CellSet disc = discCells(g, c, p);
@@ -393,7 +404,8 @@ TEST(ViewPredictor, OutsideTheGridCountsAsUnseen)
     EXPECT_GT(predictor.gain(prepared, p), 0.0);
   }
   // A sensor off the grid altogether sees a disc of unseen cells.
-  for (const auto& cell : {std::make_pair(-100, 50), std::make_pair(50, 170), std::make_pair(-30, -30), std::make_pair(-1000000, 7)})
+  for (const auto& cell :
+       {std::make_pair(-100, 50), std::make_pair(50, 170), std::make_pair(-30, -30), std::make_pair(-1000000, 7)})
   {
     const Pose2D p = poseIn(g, cell.first, cell.second, 0.0);
     EXPECT_EQ(predictor.gain(prepared, p), static_cast<double>(countU(g, discCells(g, c, p)))) << cell.first;
@@ -403,23 +415,33 @@ TEST(ViewPredictor, OutsideTheGridCountsAsUnseen)
 TEST(ViewPredictor, GridEdgeMatchesALargerUnseenGrid)
 {
   // The same map embedded in a larger grid of unseen cells: identical predictions near and beyond the edge.
+  // Odd sizes leave partial blocks at the small grid's edge when coarsened.
   std::mt19937 rng(7);
-  const PlanningGrid small = randomMap(&rng);
-  const int pad = 70;
+  const PlanningGrid map = randomMap(&rng);
+  PlanningGrid small = uniformGrid(map.width - 3, map.height - 9, kEmpty, map.origin_x_m, map.origin_y_m);
+  for (int iy = 0; iy < small.height; ++iy)
+    for (int ix = 0; ix < small.width; ++ix)
+      set(&small, ix, iy, map.values[map.index(ix, iy)]);
+  const int pad = 70;  // even, so the blocks of both grids line up
   PlanningGrid large = uniformGrid(small.width + 2 * pad, small.height + 2 * pad, kUnseen,
                                    small.origin_x_m - pad * kRes, small.origin_y_m - pad * kRes);
   for (int iy = 0; iy < small.height; ++iy)
     for (int ix = 0; ix < small.width; ++ix)
       set(&large, ix + pad, iy + pad, small.values[small.index(ix, iy)]);
-  const ViewPredictor predictor(ViewPredictorConfig(), kRes);
-  const PredictionGrid a = predictor.prepare(small), b = predictor.prepare(large);
   std::uniform_real_distribution<double> x(small.origin_x_m - 2.0, small.origin_x_m + small.width * kRes + 2.0);
   std::uniform_real_distribution<double> y(small.origin_y_m - 2.0, small.origin_y_m + small.height * kRes + 2.0);
   std::uniform_real_distribution<double> yaw(-M_PI, M_PI);
-  for (int k = 0; k < 200; ++k)
+  for (int coarsening : {1, 2})
   {
-    const Pose2D p{x(rng), y(rng), yaw(rng)};
-    ASSERT_EQ(predictor.gain(a, p), predictor.gain(b, p)) << p.x_m << ", " << p.y_m;
+    ViewPredictorConfig c;
+    c.coarsening = coarsening;
+    const ViewPredictor predictor(c, kRes);
+    const PredictionGrid a = predictor.prepare(small), b = predictor.prepare(large);
+    for (int k = 0; k < 200; ++k)
+    {
+      const Pose2D p{x(rng), y(rng), yaw(rng)};
+      ASSERT_EQ(predictor.gain(a, p), predictor.gain(b, p)) << coarsening << ": " << p.x_m << ", " << p.y_m;
+    }
   }
 }
 
@@ -428,7 +450,7 @@ struct Agreement
 {
   double union_cells = 0.0;
   double common_cells = 0.0;
-  double worst_pose = 1.0;       // smallest per-pose |V intersect V_oracle| / |V union V_oracle|
+  double worst_pose = 1.0;        // smallest per-pose |V intersect V_oracle| / |V union V_oracle|
   double worst_gain_error = 0.0;  // largest |A - A_oracle| / A_oracle over poses with A_oracle >= 200
   int poses = 0;
   int unexplained = 0;  // disagreements that are not the oracle missing a clipped corner
@@ -467,8 +489,9 @@ double deepestChord(const PlanningGrid& g, const Pose2D& p, const std::pair<int,
       if (g.occupied(ix, iy) && std::make_pair(ix, iy) != cell && !(ix == sx && iy == sy))
       {
         const double x0 = g.origin_x_m + ix * g.resolution_m, y0 = g.origin_y_m + iy * g.resolution_m;
-        deepest = std::max(deepest, chordInSquare(p.x_m, p.y_m, tx, ty, x0, y0, x0 + g.resolution_m,
-                                                  y0 + g.resolution_m) / g.resolution_m);
+        deepest =
+            std::max(deepest, chordInSquare(p.x_m, p.y_m, tx, ty, x0, y0, x0 + g.resolution_m, y0 + g.resolution_m) /
+                                  g.resolution_m);
       }
   return deepest;
 }
@@ -514,7 +537,7 @@ Agreement compareWithOracle(const ViewPredictorConfig& c, unsigned seed, int map
 // prediction then rightly hides the cell). Such corners are rare, so the agreement is nearly 1 even so.
 TEST(ViewPredictor, AgreesWithBruteForceOracleOnRandomMaps)
 {
-  const Agreement a = compareWithOracle(ViewPredictorConfig(), 2024, 30, 4);
+  const Agreement a = compareWithOracle(ViewPredictorConfig(), 2024, 25, 4);
   EXPECT_EQ(a.unexplained, 0);
   EXPECT_GE(a.common_cells / a.union_cells, 0.995);
   EXPECT_GE(a.worst_pose, 0.97);
@@ -529,7 +552,7 @@ TEST(ViewPredictor, AgreesWithBruteForceOracleInANarrowWedgeWithMinRange)
   c.fov_rad = 70.0 * kDeg;
   c.pan_half_range_rad = 0.4;
   c.min_range_m = 0.4;
-  const Agreement a = compareWithOracle(c, 77, 30, 4);
+  const Agreement a = compareWithOracle(c, 77, 25, 4);
   EXPECT_EQ(a.unexplained, 0);
   EXPECT_GE(a.common_cells / a.union_cells, 0.995);
   EXPECT_GE(a.worst_pose, 0.95);

@@ -28,7 +28,7 @@ struct NextViewPlannerConfig
   /// Exploration is complete when no positioned candidate would reveal more than this; 40 cells of 5 cm
   /// are 0.1 m^2 [cells]
   double min_gain_cells = 40.0;
-  /// When the predicted wedge is narrower than a full circle, headings phi +- k * heading_step_rad,
+  /// When the predicted wedge misses more than a cell at range, headings phi +- k * heading_step_rad,
   /// k = 1..heading_tries, are tried too and the one seeing most is kept [rad]
   double heading_step_rad = 0.35;
   int heading_tries = 2;
@@ -47,6 +47,15 @@ enum class PlanStatus
 
 /// @brief "planned", "complete" or "no candidate".
 std::string toString(PlanStatus status);
+
+/// @brief What a caller may add to a plan request.
+struct PlanRequest
+{
+  std::optional<Eigen::Vector2d> target;  ///< the target E, if any [m, map frame]
+  bool localization_only = false;         ///< consider only localization candidates (after a rejected registration)
+  std::vector<Eigen::Vector2d> blacklist;  ///< candidates near these positions are rejected (aborted goals) [m]
+  double blacklist_radius_m = 0.5;         ///< how near [m]
+};
 
 /// @brief One decision and everything behind it, for the goal, the markers and the report.
 struct ViewPlan
@@ -68,8 +77,8 @@ struct ViewPlan
  * 1. Generate S = S_m U S_l (CandidateGenerator).
  * 2. Check positioning (GridNavigator): the footprint on known-empty cells with clearance, nearby positions
  *    tried, then reachability through known-empty space; the path length is kept.
- * 3. Predict A_k (ViewPredictor) from each positioned candidate; when the sensor wedge is not a full
- *    circle, nearby headings are tried and the best kept.
+ * 3. Predict A_k (ViewPredictor) from each positioned candidate; when the sensor wedge misses more than a
+ *    cell at range, nearby headings are tried and the best kept.
  * 4. D_k. With a target E it is the straight-line distance from the candidate to E: E normally lies in
  *    unseen space, through which no path is known, and the paper's goal G2 is to get near E, not to
  *    travel little. Without a target (full exploration) it is the path length from the robot, so G2 then
@@ -88,20 +97,19 @@ public:
    * @brief Plans the next view.
    * @param[in] grid the current map
    * @param[in] robot the robot's pose [m, rad, map frame]
-   * @param[in] target the target E, if any [m, map frame]
-   * @param[in] localization_only consider only localization candidates (after a rejected registration)
-   * @throws std::invalid_argument on a malformed grid or a non-finite pose or target
+   * @param[in] request target, blacklist, localization only
+   * @throws std::invalid_argument on a malformed grid, a non-finite pose, target or blacklist entry, or a
+   * negative blacklist radius
    */
-  ViewPlan plan(const PlanningGrid& grid, const Pose2D& robot, const std::optional<Eigen::Vector2d>& target,
-                bool localization_only = false) const;
+  ViewPlan plan(const PlanningGrid& grid, const Pose2D& robot, const PlanRequest& request = PlanRequest()) const;
 
   /**
    * @brief Steps 2 to 5 on given candidates (plan() without generation), for benchmarks and for callers with
    * candidates of their own; the plan's segments and lines stay empty.
    * @throws std::invalid_argument as plan()
    */
-  ViewPlan evaluate(const PlanningGrid& grid, const Pose2D& robot, const std::optional<Eigen::Vector2d>& target,
-                    std::vector<CandidateView> candidates, bool localization_only = false) const;
+  ViewPlan evaluate(const PlanningGrid& grid, const Pose2D& robot, const PlanRequest& request,
+                    std::vector<CandidateView> candidates) const;
 
   const NextViewPlannerConfig& config() const { return config_; }
 

@@ -21,8 +21,10 @@ struct ViewPredictorConfig
   /// 2 * 2.7 + 0.8727 = 6.273 rad, 0.6 deg short of a full circle [rad]
   double pan_half_range_rad = 2.7;
   /// A prediction cell is coarsening x coarsening map cells: it blocks if any of them is occupied and
-  /// weighs the number of them in U. Factor 2 cuts the cost about 4 times, but closes gaps narrower than
-  /// two cells, thickens walls and counts whole blocks [map cells]
+  /// weighs the number of them in U. Off by default: factor 2 is about twice as fast, but thickened walls,
+  /// closed gaps and whole-block counting put A_k a median 4 to 11 % off on the test and benchmark maps, a
+  /// tenth of the views by a fifth to a third. Meant for long ranges: the cost grows with the visible area in
+  /// prediction cells [map cells]
   int coarsening = 1;
 
   /// @brief Empty when valid, else the reason.
@@ -36,13 +38,13 @@ struct ViewPredictorConfig
  */
 struct PredictionGrid
 {
-  int coarsening = 1;         ///< map cells per prediction cell edge
-  double cell_m = 0.05;       ///< prediction cell edge [m]
-  double origin_x_m = 0.0;    ///< x of the lower-left corner of map cell (0, 0) [m, map frame]
-  double origin_y_m = 0.0;    ///< y of the lower-left corner of map cell (0, 0) [m, map frame]
-  int margin = 0;             ///< unseen prediction cells added on each side
-  int width = 0;              ///< prediction cells along x, margins included
-  int height = 0;             ///< prediction cells along y, margins included
+  int coarsening = 1;       ///< map cells per prediction cell edge
+  double cell_m = 0.05;     ///< prediction cell edge [m]
+  double origin_x_m = 0.0;  ///< x of the lower-left corner of map cell (0, 0) [m, map frame]
+  double origin_y_m = 0.0;  ///< y of the lower-left corner of map cell (0, 0) [m, map frame]
+  int margin = 0;           ///< unseen prediction cells added on each side
+  int width = 0;            ///< prediction cells along x, margins included
+  int height = 0;           ///< prediction cells along y, margins included
   /// Row-major, (margin, margin) is the cell holding map cell (0, 0): bit 7 set when blocking, bits 0..6 the
   /// number of its map cells that are unseen (outside the grid included) or on the occlusion boundary
   std::vector<uint8_t> cells;
@@ -59,15 +61,19 @@ struct PredictionGrid
  * block, since they may well be free; the prediction is optimistic there, as a view into unexplored space
  * should be. Cells outside the grid are unseen. The cell holding the sensor is never blocking.
  *
- * Method: shadow casting. Each of the eight octants around the sensor is swept column by column away from
- * the sensor (a column: the cells at one distance along the octant's main axis), carrying the set of
- * directions still lit, as intervals of slopes. A cell of the column is visible when the slope of its
- * centre lies in a lit interval and no blocking cell below it in the same column covers it; every blocking
- * cell the lit rays cross removes the slopes of its square (corner to corner) before the next column. The
- * geometry is exact and from the true sensor position: a cell is visible if and only if the open segment
- * to its centre misses every blocking square (up to rounding, and up to rays that exactly touch a
- * corner). The sweep reads only the lit cells and the blocking cells that bound them, and stops as soon as
- * an octant is dark: each cell is counted at most once, cells in shadow are not read at all.
+ * Method: shadow casting, exact and from the true sensor position. Each of the eight octants around the sensor is
+ * swept column by column away from it (a column: the cells at one distance along the octant's main axis), carrying
+ * the directions still lit as intervals of slopes (at most 1, so a line enters a column inside the cell it leads
+ * to). A cell of the column is visible when the slope of its centre lies in a lit interval; every blocking cell the
+ * lit rays cross removes the slopes of its square (corner to corner) before the next column. So a cell is visible if
+ * and only if the open segment to its centre misses every blocking square, up to rounding and to lines through an
+ * exact corner (the tests check this against a sampling oracle). The sweep reads only lit cells and the blocking
+ * cells that bound them, and leaves an octant as soon as it is dark; each cell is counted once. Its cost grows with
+ * the visible area and the number of shadow edges, not with the grid: 14 to 18 us per candidate on one core at the
+ * defaults (3 m, 0.05 m cells) on the maps of bench/planning_bench.cpp, whatever the grid's size; the near-full
+ * default wedge costs about 10 % more than a full circle. A visibility tree (each cell visible when its parent
+ * towards the sensor is) was tried and dropped: paths through cell centres drift from the true line, and near
+ * occluders fan that error out over whole wedges.
  *
  * Thread-safe: immutable after construction.
  */
