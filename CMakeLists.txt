@@ -30,8 +30,8 @@ find_package(octomap REQUIRED)
 add_message_files(FILES ProjectorInfo.msg LocalMap.msg RegistrationReport.msg ViewCandidate.msg
   ViewCandidateArray.msg)
 add_service_files(FILES SaveMap.srv PlanView.srv)
-add_action_files(FILES AcquireView.action)
-generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs actionlib_msgs)
+add_action_files(FILES AcquireView.action Explore.action)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs actionlib_msgs move_base_msgs)
 generate_dynamic_reconfigure_options(cfg/Planner.cfg)
 
 catkin_package(
@@ -65,7 +65,9 @@ add_library(trinocular_nbv_core
   src/core/grid_navigation.cpp
   src/core/candidate_generator.cpp
   src/core/view_predictor.cpp
-  src/core/next_view_planner.cpp)
+  src/core/next_view_planner.cpp
+  src/core/exploration_progress.cpp
+  src/core/path_follower.cpp)
 target_link_libraries(trinocular_nbv_core ${OpenCV_LIBS} ${PCL_LIBRARIES} yaml-cpp mrpt::maps mrpt::slam
   ${OCTOMAP_LIBRARIES})
 
@@ -87,7 +89,7 @@ add_library(trinocular_nbv_nodelets
   src/nodelets/cloud_filter_nodelet.cpp)
 target_link_libraries(trinocular_nbv_nodelets trinocular_nbv_ros ${catkin_LIBRARIES})
 set(NODELET_LIBRARIES trinocular_nbv_nodelets)
-foreach(part view_acquisition localization mapping planner)
+foreach(part view_acquisition localization mapping planner navigation exploration)
   add_library(trinocular_nbv_${part} src/nodelets/${part}_nodelet.cpp)
   target_link_libraries(trinocular_nbv_${part} trinocular_nbv_ros ${catkin_LIBRARIES})
   list(APPEND NODELET_LIBRARIES trinocular_nbv_${part})
@@ -100,7 +102,8 @@ install(TARGETS trinocular_nbv_core trinocular_nbv_ros ${NODELET_LIBRARIES}
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch config rviz urdf worlds DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(PROGRAMS scripts/sensing_demo.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(PROGRAMS scripts/sensing_demo.py scripts/explore_mission.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(FILES scripts/world_util.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # Benchmarks: built by default, run by hand (bench/README in the top README).
 find_package(benchmark QUIET)
@@ -123,7 +126,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(name world world_raycaster pan_tilt_head trinocular_simulator stripe_detector
                stripe_triangulator cloud_filter occupancy_mapper local_map_registration voxel_mapper diff_drive_base
                local_map view_sweep localizer view_decision grid_navigation candidate_generator view_predictor
-               next_view_planner)
+               next_view_planner path_follower exploration_progress)
     catkin_add_gtest(test_${name} test/core/test_${name}.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     target_link_libraries(test_${name} trinocular_nbv_core GTest::gtest_main)
   endforeach()
@@ -139,7 +142,7 @@ if(CATKIN_ENABLE_TESTING)
 
   foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz
           view_acquisition bad_input_acquisition mapping bad_input_mapping sim_base localization
-          bad_input_localization rejection_kidnap rejection_featureless planner)
+          bad_input_localization rejection_kidnap rejection_featureless planner navigation exploration)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

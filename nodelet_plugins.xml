@@ -55,4 +55,21 @@
     </description>
   </class>
 </library>
+<library path="lib/libtrinocular_nbv_navigation">
+  <class name="trinocular_nbv/navigation" type="trinocular_nbv::NavigationNodelet" base_class_type="nodelet::Nodelet">
+    <description>
+      A move_base-compatible MoveBaseAction server: plans on map (and map_updates) from the robot pose in tf by
+      A* where the footprint fits, publishes ~plan (nav_msgs/Path) and follows it by cmd_vel; aborts when no path
+      exists or the base is blocked.
+    </description>
+  </class>
+</library>
+<library path="lib/libtrinocular_nbv_exploration">
+  <class name="trinocular_nbv/exploration" type="trinocular_nbv::ExplorationNodelet" base_class_type="nodelet::Nodelet">
+    <description>
+      The exploration executive: the explore action (target mode or full exploration, budgets, return home,
+      pause/resume/cancel); views by acquire_view, plans by planner/plan, driving by move_base.
+    </description>
+  </class>
+</library>
 </class_libraries>

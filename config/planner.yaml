@@ -50,9 +50,11 @@ max_shift_m: 0.5
 shift_step_m: 0.05
 
 # Sensor data prediction (step 3): range [m], camera field [rad], the head's pan half-range [rad]; the
-# field widened by the pan range (default: a full circle). Defaults 3.0, 0.0, 0.8727 (50 deg), 2.7.
+# field widened by the pan range (default: a full circle). min_range_m is the triangulation's: nearer
+# cells, the robot's own footprint among them, are never measured, so they must not count as gain.
+# Defaults 3.0, 0.4, 0.8727 (50 deg), 2.7.
 max_range_m: 3.0
-min_range_m: 0.0
+min_range_m: 0.4
 fov_rad: 0.8727
 pan_half_range_rad: 2.7
 # Prediction cells of coarsening x coarsening map cells: 2 is about 2 times faster, but closes gaps narrower

@@ -10,6 +10,10 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="seed" default="1"/>
   <arg name="manager" default="trinocular_manager"/>
+  <!-- The planner's decision: fuzzy, nearest_frontier or gain_distance, and the fuzzy weights. -->
+  <arg name="strategy" default="fuzzy"/>
+  <arg name="w1" default="0.5"/>
+  <arg name="w2" default="0.5"/>
 
   <include file="$(find trinocular_nbv)/launch/sensor_sim.launch">
     <arg name="world" value="$(arg world)"/>
@@ -29,6 +33,9 @@
   </include>
   <include file="$(find trinocular_nbv)/launch/planner.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="strategy" value="$(arg strategy)"/>
+    <arg name="w1" value="$(arg w1)"/>
+    <arg name="w2" value="$(arg w2)"/>
   </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find trinocular_nbv)/rviz/mapping.rviz"/>

@@ -170,15 +170,9 @@ private:
 
   void mapCallback(const nav_msgs::OccupancyGrid::ConstPtr& msg)
   {
-    if (msg->header.frame_id != map_frame_)
-    {
-      NODELET_ERROR_THROTTLE(5.0, "map dropped: frame '%s' is not '%s'", msg->header.frame_id.c_str(),
-                             map_frame_.c_str());
-      return;
-    }
-    auto grid = std::make_shared<PlanningGrid>();
-    const std::string error = fromMsg(*msg, max_map_cells_, grid.get());
-    if (!error.empty())
+    std::string error;
+    const std::shared_ptr<PlanningGrid> grid = planningGridFromMsg(*msg, map_frame_, max_map_cells_, &error);
+    if (!grid)
     {
       NODELET_ERROR_THROTTLE(5.0, "map dropped: %s", error.c_str());
       return;

@@ -69,6 +69,19 @@ std::string fromMsg(const nav_msgs::OccupancyGrid& msg, std::size_t max_cells, P
   return "";
 }
 
+std::shared_ptr<PlanningGrid> planningGridFromMsg(const nav_msgs::OccupancyGrid& msg, const std::string& map_frame,
+                                                  std::size_t max_cells, std::string* error)
+{
+  if (msg.header.frame_id != map_frame)
+  {
+    *error = "frame '" + msg.header.frame_id + "' is not '" + map_frame + "'";
+    return nullptr;
+  }
+  auto grid = std::make_shared<PlanningGrid>();
+  *error = fromMsg(msg, max_cells, grid.get());
+  return error->empty() ? grid : nullptr;
+}
+
 std::string applyUpdate(const map_msgs::OccupancyGridUpdate& update, PlanningGrid* grid)
 {
   const std::uint64_t cells = static_cast<std::uint64_t>(update.width) * update.height;

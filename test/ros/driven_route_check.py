@@ -3,6 +3,7 @@
 pose stays within 3 cm and 1 degree of the truth while odometry alone drifts at least 10 times farther;
 the final map has under 0.5 % false free cells."""
 import math
+import os
 import sys
 import unittest
 
@@ -11,13 +12,18 @@ import rostest
 from nav_msgs.srv import GetMap
 
 from route_util import Robot, compose, pose_error, yaw_of
-from world_util import false_free, load_world
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'scripts'))
+from world_util import false_free, load_world  # noqa: E402
 
 # Stops (x, y) in the office: along the corridor, through a door into the lower-left room and back,
 # through the upper door into the upper-left room. The first is the start. A stop in each doorway sees
-# both sides, so every local map overlaps the map made so far.
+# both sides, so every local map overlaps the map made so far. Along the corridor, whose walls leave its
+# axis free, every stop has a structure across the axis within the sensor's 3 m (a jamb facing it, the
+# pillar), as a view planner keeping localization well-conditioned would choose.
 STOPS = [(1.0, 4.25), (2.45, 4.25), (2.45, 3.5), (2.45, 2.4), (2.45, 1.25), (3.5, 0.8), (2.45, 2.4),
-         (2.45, 4.25), (3.8, 4.25), (4.95, 4.25), (4.95, 5.0), (4.95, 6.0), (4.0, 6.6), (5.8, 6.8)]
+         (2.45, 4.25), (3.35, 4.25), (4.2, 4.25), (4.95, 4.25), (4.95, 5.0), (4.95, 6.0), (4.0, 6.6),
+         (5.8, 6.8)]
 
 
 class DrivenRoute(unittest.TestCase):

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include <map_msgs/OccupancyGridUpdate.h>
@@ -19,6 +20,13 @@ namespace trinocular_nbv
  * @return empty on success, else the reason (grid unchanged)
  */
 std::string fromMsg(const nav_msgs::OccupancyGrid& msg, std::size_t max_cells, PlanningGrid* grid);
+
+/**
+ * @brief A new planning grid from a map in map_frame (fromMsg's checks, and the frame).
+ * @return null with the reason in error when the map is refused
+ */
+std::shared_ptr<PlanningGrid> planningGridFromMsg(const nav_msgs::OccupancyGrid& msg, const std::string& map_frame,
+                                                  std::size_t max_cells, std::string* error);
 
 /**
  * @brief Writes a map_updates patch into the grid.

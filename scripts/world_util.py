@@ -1,4 +1,5 @@
-"""World-file geometry for the Python rostests: solids as polygons and the map scores of worlds/README.md."""
+"""World-file geometry for the exploration report and the rostests: solids as polygons and the map scores of
+worlds/README.md (coverage, false free)."""
 import math
 
 import numpy as np
@@ -71,3 +72,51 @@ def distance_to_solids(world, points):
         inside, depth = _inside_and_depth(polygon, points)
         distance = np.minimum(distance, np.where(inside, 0.0, depth))
     return distance
+
+
+def _cell_of(grid, points):
+    """(ix, iy) integer arrays of the grid cells holding points (axis-aligned grid)."""
+    info = grid.info
+    ix = np.floor((points[:, 0] - info.origin.position.x) / info.resolution).astype(int)
+    iy = np.floor((points[:, 1] - info.origin.position.y) / info.resolution).astype(int)
+    return ix, iy
+
+
+def truth_free_cells(world, resolution):
+    """Centres (n, 2) of the ground-truth free cells (worlds/README.md): a lattice of the given cell size over
+    the world's extent, cells whose centre lies outside every solid and at least one cell from it, 4-connected
+    to the start cell."""
+    corners = np.concatenate(solids(world))
+    lo = np.floor(corners.min(axis=0) / resolution) * resolution
+    hi = np.ceil(corners.max(axis=0) / resolution) * resolution
+    nx, ny = int(round((hi[0] - lo[0]) / resolution)), int(round((hi[1] - lo[1]) / resolution))
+    gx, gy = np.meshgrid(np.arange(nx), np.arange(ny))
+    centres = np.stack([lo[0] + (gx.ravel() + 0.5) * resolution, lo[1] + (gy.ravel() + 0.5) * resolution], axis=1)
+    clear = (distance_to_solids(world, centres) >= resolution).reshape(ny, nx)
+    start = world['start']
+    sx, sy = int((start[0] - lo[0]) / resolution), int((start[1] - lo[1]) / resolution)
+    reached = np.zeros_like(clear)
+    if clear[sy, sx]:
+        reached[sy, sx] = True
+        frontier = [(sy, sx)]
+        while frontier:
+            y, x = frontier.pop()
+            for ny_, nx_ in ((y + 1, x), (y - 1, x), (y, x + 1), (y, x - 1)):
+                if 0 <= ny_ < ny and 0 <= nx_ < nx and clear[ny_, nx_] and not reached[ny_, nx_]:
+                    reached[ny_, nx_] = True
+                    frontier.append((ny_, nx_))
+    return centres[reached.ravel()]
+
+
+def coverage(world, grid):
+    """Fraction of the ground-truth free cells whose centre the map marks free."""
+    truth = truth_free_cells(world, grid.info.resolution)
+    if len(truth) == 0:
+        return 0.0
+    info = grid.info
+    data = np.array(grid.data, dtype=np.int8).reshape(info.height, info.width)
+    ix, iy = _cell_of(grid, truth)
+    inside = (ix >= 0) & (iy >= 0) & (ix < info.width) & (iy < info.height)
+    free = np.zeros(len(truth), dtype=bool)
+    free[inside] = data[iy[inside], ix[inside]] == 0
+    return float(free.mean())

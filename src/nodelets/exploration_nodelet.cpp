@@ -1,0 +1,507 @@
+// Exploration nodelet: the mission of the paper's Fig. 5b as the `explore` action. At every stop it takes a
+// view (AcquireView), waits for its registration, checks the budgets and the target, asks the planner for
+// the next view (planner/plan) and drives there through a move_base-compatible action.
+//
+// Threading: the mission runs in the action server's execute thread and may block there (action and
+// service calls); the subscription, pause/resume and timer callbacks only exchange state under mutex_, so
+// no other callback of the manager ever waits for the mission.
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+
+#include <actionlib/client/simple_action_client.h>
+#include <actionlib/server/simple_action_server.h>
+#include <move_base_msgs/MoveBaseAction.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <std_msgs/String.h>
+#include <std_srvs/Trigger.h>
+#include <tf2/utils.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include "trinocular_nbv/AcquireViewAction.h"
+#include "trinocular_nbv/ExploreAction.h"
+#include "trinocular_nbv/PlanView.h"
+#include "trinocular_nbv/RegistrationReport.h"
+#include "trinocular_nbv/core/exploration_progress.h"
+#include "trinocular_nbv/core/grid_navigation.h"
+#include "trinocular_nbv/ros/conversions.h"
+#include "trinocular_nbv/ros/planner_conversions.h"
+
+namespace trinocular_nbv
+{
+
+class ExplorationNodelet : public nodelet::Nodelet
+{
+  using AcquireClient = actionlib::SimpleActionClient<AcquireViewAction>;
+  using MoveBaseClient = actionlib::SimpleActionClient<move_base_msgs::MoveBaseAction>;
+  using Server = actionlib::SimpleActionServer<ExploreAction>;
+
+public:
+  ~ExplorationNodelet() override
+  {
+    shutting_down_ = true;
+    if (server_)
+      server_->shutdown();
+  }
+
+private:
+  /// How a wait for an action ended.
+  enum class Outcome
+  {
+    kSucceeded,
+    kAborted,
+    kCancelled,  // the exploration was cancelled (preempted) meanwhile
+    kTimedOut
+  };
+
+  void onInit() override
+  {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    pnh.param("map_frame", map_frame_, map_frame_);
+    pnh.param("base_frame", base_frame_, base_frame_);
+    pnh.param("robot_radius_m", navigation_config_.robot_radius_m, navigation_config_.robot_radius_m);
+    pnh.param("clearance_m", navigation_config_.clearance_m, navigation_config_.clearance_m);
+    pnh.param("view_timeout_s", view_timeout_s_, view_timeout_s_);
+    pnh.param("navigation_timeout_s", navigation_timeout_s_, navigation_timeout_s_);
+    pnh.param("blacklist_radius_m", blacklist_radius_m_, blacklist_radius_m_);
+    pnh.param("max_consecutive_aborts", max_consecutive_aborts_, max_consecutive_aborts_);
+    const std::string reason = navigation_config_.validate();
+    if (!reason.empty() || map_frame_.empty() || base_frame_.empty() || !(view_timeout_s_ > 0.0) ||
+        !(navigation_timeout_s_ > 0.0) || !(blacklist_radius_m_ > 0.0) || max_consecutive_aborts_ < 1)
+    {
+      NODELET_FATAL("exploration not started: invalid parameters (%s; timeouts, blacklist_radius_m and "
+                    "max_consecutive_aborts must be positive, frames non-empty)",
+                    reason.empty() ? "footprint ok" : reason.c_str());
+      return;
+    }
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_, nh);
+    acquire_ = std::make_unique<AcquireClient>(nh, "acquire_view", true);
+    move_base_ = std::make_unique<MoveBaseClient>(nh, "move_base", true);
+    plan_client_ = nh.serviceClient<PlanView>("planner/plan");
+    state_pub_ = pnh.advertise<std_msgs::String>("state", 1, true);
+    progress_pub_ = pnh.advertise<std_msgs::String>("progress", 10);
+    map_sub_ = nh.subscribe("map", 1, &ExplorationNodelet::mapCallback, this);
+    report_sub_ = nh.subscribe("registration_report", 10, &ExplorationNodelet::reportCallback, this);
+    pause_srv_ = pnh.advertiseService("pause", &ExplorationNodelet::pauseService, this);
+    resume_srv_ = pnh.advertiseService("resume", &ExplorationNodelet::resumeService, this);
+    server_ = std::make_unique<Server>(nh, "explore", [this](const ExploreGoalConstPtr& goal) { execute(goal); },
+                                       false);
+    server_->start();
+    publishState("idle");
+    NODELET_INFO("exploration ready: action 'explore', views by 'acquire_view', plans by 'planner/plan', driving by "
+                 "'move_base' in '%s'",
+                 map_frame_.c_str());
+  }
+
+  void mapCallback(const nav_msgs::OccupancyGrid::ConstPtr& msg)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map_ = msg;
+  }
+
+  void reportCallback(const RegistrationReport::ConstPtr& msg)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    reports_[msg->header.stamp] = msg;
+    while (reports_.size() > 50)
+      reports_.erase(reports_.begin());
+    report_arrived_.notify_all();
+  }
+
+  bool pauseService(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response)
+  {
+    paused_ = true;
+    response.success = server_->isActive();
+    response.message = response.success ? "pausing after the current step" : "no exploration is running";
+    return true;
+  }
+
+  bool resumeService(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response)
+  {
+    paused_ = false;
+    response.success = true;
+    response.message = "resumed";
+    return true;
+  }
+
+  void publishState(const std::string& state)
+  {
+    auto msg = boost::make_shared<std_msgs::String>();
+    msg->data = state;
+    state_pub_.publish(msg);
+    feedback_.state = state;
+    if (server_ && server_->isActive())
+      server_->publishFeedback(feedback_);
+  }
+
+  std::optional<Pose2D> robotPose()
+  {
+    try
+    {
+      const geometry_msgs::TransformStamped t =
+          tf_buffer_.lookupTransform(map_frame_, base_frame_, ros::Time(0), ros::Duration(0.2));
+      return Pose2D{ t.transform.translation.x, t.transform.translation.y, tf2::getYaw(t.transform.rotation) };
+    }
+    catch (const tf2::TransformException& e)
+    {
+      NODELET_WARN_THROTTLE(5.0, "no robot pose in '%s': %s", map_frame_.c_str(), e.what());
+      return std::nullopt;
+    }
+  }
+
+  /// Blocks while paused (the mission pauses between steps); false when cancelled meanwhile.
+  bool waitWhilePaused()
+  {
+    if (paused_)
+      publishState("paused");
+    while (paused_ && ros::ok() && !shutting_down_)
+    {
+      if (server_->isPreemptRequested())
+        return false;
+      ros::WallDuration(0.1).sleep();
+    }
+    return !server_->isPreemptRequested();
+  }
+
+  /// Takes one view and waits for its registration report.
+  Outcome scan(RegistrationReport::ConstPtr* report, std::string* error)
+  {
+    publishState("scanning");
+    acquire_->sendGoal(AcquireViewGoal());
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(view_timeout_s_);
+    while (!acquire_->waitForResult(ros::Duration(0.1)))
+    {
+      if (server_->isPreemptRequested() || shutting_down_)
+      {
+        acquire_->cancelGoal();
+        return Outcome::kCancelled;
+      }
+      if (ros::WallTime::now() > deadline)
+      {
+        acquire_->cancelGoal();
+        *error = "the view took longer than view_timeout_s";
+        return Outcome::kTimedOut;
+      }
+    }
+    if (acquire_->getState() != actionlib::SimpleClientGoalState::SUCCEEDED)
+    {
+      *error = "the view failed: " + acquire_->getState().getText();
+      return Outcome::kAborted;
+    }
+    const ros::Time stamp = acquire_->getResult()->stamp;
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!report_arrived_.wait_for(lock, std::chrono::duration<double>(view_timeout_s_),
+                                  [&] { return reports_.count(stamp) > 0 || shutting_down_; }) ||
+        shutting_down_)
+    {
+      *error = "no registration report for the view";
+      return Outcome::kTimedOut;
+    }
+    *report = reports_.at(stamp);
+    return Outcome::kSucceeded;
+  }
+
+  /// Drives to pose through move_base, counting the path; cancels on preemption, holds while paused.
+  Outcome navigate(const Pose2D& goal_pose, ExplorationProgress* progress, std::string* error)
+  {
+    move_base_msgs::MoveBaseGoal goal;
+    goal.target_pose.header.frame_id = map_frame_;
+    goal.target_pose.header.stamp = ros::Time::now();
+    toMsg(goal_pose, &goal.target_pose.pose);
+    feedback_.current_goal = goal.target_pose;
+    move_base_->sendGoal(goal);
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(navigation_timeout_s_);
+    while (!move_base_->waitForResult(ros::Duration(0.1)))
+    {
+      if (const std::optional<Pose2D> pose = robotPose())
+        progress->addPosition(Eigen::Vector2d(pose->x_m, pose->y_m));
+      feedback_.path_length_m = progress->pathLengthM();
+      if (server_->isPreemptRequested() || shutting_down_)
+      {
+        move_base_->cancelGoal();
+        return Outcome::kCancelled;
+      }
+      if (paused_)
+      {
+        move_base_->cancelGoal();
+        if (!waitWhilePaused())
+          return Outcome::kCancelled;
+        publishState("navigating");
+        move_base_->sendGoal(goal);
+      }
+      if (ros::WallTime::now() > deadline)
+      {
+        move_base_->cancelGoal();
+        *error = "navigation took longer than navigation_timeout_s";
+        return Outcome::kTimedOut;
+      }
+    }
+    if (const std::optional<Pose2D> pose = robotPose())
+      progress->addPosition(Eigen::Vector2d(pose->x_m, pose->y_m));
+    if (move_base_->getState() == actionlib::SimpleClientGoalState::SUCCEEDED)
+      return Outcome::kSucceeded;
+    *error = move_base_->getState().toString() + ": " + move_base_->getState().getText();
+    return Outcome::kAborted;
+  }
+
+  /// True when the target's cell is known-empty with room for the robot and reachable from the robot.
+  bool targetReachable(const Eigen::Vector2d& target, const Pose2D& robot)
+  {
+    nav_msgs::OccupancyGrid::ConstPtr map;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      map = map_;
+    }
+    PlanningGrid grid;
+    if (!map || !fromMsg(*map, 25000000, &grid).empty())
+      return false;
+    GridNavigator navigator(navigation_config_);
+    navigator.setMap(grid);
+    navigator.setRobot(Eigen::Vector2d(robot.x_m, robot.y_m));
+    return navigator.checkPositioning(Pose2D{ target.x(), target.y(), 0.0 }).accepted;
+  }
+
+  void finish(ExplorationEnd end, const std::string& message, const ExplorationProgress& progress)
+  {
+    ExploreResult result;
+    result.reason = static_cast<std::uint8_t>(end);
+    result.message = toString(end) + (message.empty() ? "" : ": " + message);
+    result.views = progress.views();
+    result.path_length_m = progress.pathLengthM();
+    NODELET_INFO("exploration ended: %s after %u views and %.2f m", result.message.c_str(), result.views,
+                 result.path_length_m);
+    publishState("idle");
+    if (end == ExplorationEnd::kCancelled)
+      server_->setPreempted(result, result.message);
+    else if (end == ExplorationEnd::kFailed)
+      server_->setAborted(result, result.message);
+    else
+      server_->setSucceeded(result, result.message);
+  }
+
+  void execute(const ExploreGoalConstPtr& goal)
+  {
+    paused_ = false;
+    feedback_ = ExploreFeedback();
+    ExplorationBudgets budgets;
+    budgets.max_views = goal->max_views;
+    budgets.max_path_length_m = goal->max_path_length_m;
+    budgets.max_time_s = goal->max_time_s;
+    std::optional<ExplorationProgress> started;
+    try
+    {
+      started.emplace(budgets, ros::Time::now().toSec());
+    }
+    catch (const std::exception& e)
+    {
+      finish(ExplorationEnd::kFailed, e.what(), ExplorationProgress(ExplorationBudgets(), 0.0));
+      return;
+    }
+    ExplorationProgress& progress = *started;
+    const std::optional<Eigen::Vector2d> target =
+        goal->has_target ? std::optional<Eigen::Vector2d>(Eigen::Vector2d(goal->target.x, goal->target.y)) :
+                           std::nullopt;
+    std::vector<Eigen::Vector2d> boundary;
+    for (const geometry_msgs::Point32& p : goal->boundary.points)
+      boundary.emplace_back(p.x, p.y);
+    if ((target && !target->allFinite()) ||
+        std::any_of(boundary.begin(), boundary.end(), [](const Eigen::Vector2d& p) { return !p.allFinite(); }))
+    {
+      finish(ExplorationEnd::kFailed, "the target or the boundary is not finite", progress);
+      return;
+    }
+    if (!acquire_->waitForServer(ros::Duration(5.0)) || !move_base_->waitForServer(ros::Duration(5.0)) ||
+        !plan_client_.waitForExistence(ros::Duration(5.0)))
+    {
+      finish(ExplorationEnd::kFailed, "acquire_view, move_base or planner/plan is not available", progress);
+      return;
+    }
+    const std::optional<Pose2D> start = robotPose();
+    if (!start)
+    {
+      finish(ExplorationEnd::kFailed, "no robot pose in " + map_frame_, progress);
+      return;
+    }
+    NODELET_INFO("exploring: %s (%.2f, %.2f), budgets %u views, %.1f m, %.0f s (0: none)%s",
+                 target ? "target" : "full exploration from", target ? target->x() : start->x_m,
+                 target ? target->y() : start->y_m, goal->max_views, goal->max_path_length_m, goal->max_time_s,
+                 goal->return_home ? ", then home" : "");
+
+    const auto end = [&](ExplorationEnd why, const std::string& message) {
+      if (goal->return_home && why != ExplorationEnd::kCancelled && why != ExplorationEnd::kFailed)
+      {
+        publishState("returning home");
+        std::string error;
+        if (navigate(*start, &progress, &error) == Outcome::kCancelled)
+          why = ExplorationEnd::kCancelled;
+        else if (!error.empty())
+          NODELET_WARN("could not return home: %s", error.c_str());
+      }
+      finish(why, message, progress);
+    };
+
+    bool localization_only = false;
+    bool scan_here = true;
+    int consecutive_aborts = 0;
+    while (ros::ok() && !shutting_down_)
+    {
+      if (!waitWhilePaused())
+        return end(ExplorationEnd::kCancelled, "");
+      if (scan_here)
+      {
+        RegistrationReport::ConstPtr report;
+        std::string error;
+        const Outcome scanned = scan(&report, &error);
+        if (scanned == Outcome::kCancelled)
+          return end(ExplorationEnd::kCancelled, "");
+        if (scanned != Outcome::kSucceeded)
+          return end(ExplorationEnd::kFailed, error);
+        progress.addView();
+        // A view is not taken twice from one place: what it could not see from here (beyond the prediction's
+        // optimism) it will not see on a second try either, and the loop would never end.
+        if (const std::optional<Pose2D> here = robotPose())
+          progress.blacklist(Eigen::Vector2d(here->x_m, here->y_m));
+        localization_only = !report->accepted;
+        if (!report->accepted)
+          NODELET_WARN("view %u not registered (%s): asking for a localization view", progress.views(),
+                       report->reason.c_str());
+      }
+      scan_here = true;
+      feedback_.views = progress.views();
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (map_)
+        {
+          PlanningGrid grid;
+          if (fromMsg(*map_, 25000000, &grid).empty())
+            feedback_.known_area_m2 = knownEmptyAreaM2(grid);
+        }
+      }
+      if (const std::optional<ExplorationEnd> exhausted = progress.exhausted(ros::Time::now().toSec()))
+        return end(*exhausted, "");
+
+      const std::optional<Pose2D> robot = robotPose();
+      if (!robot)
+        return end(ExplorationEnd::kFailed, "lost the robot pose");
+      if (target && targetReachable(*target, *robot))
+      {
+        publishState("going to target");
+        std::string error;
+        const double heading = std::atan2(target->y() - robot->y_m, target->x() - robot->x_m);
+        const Outcome reached = navigate(Pose2D{ target->x(), target->y(), heading }, &progress, &error);
+        if (reached == Outcome::kCancelled)
+          return end(ExplorationEnd::kCancelled, "");
+        if (reached == Outcome::kSucceeded)
+          return end(ExplorationEnd::kTargetReached, "");
+        NODELET_WARN("the target is known but navigation failed (%s): exploring on", error.c_str());
+        progress.blacklist(*target);
+      }
+
+      publishState("planning");
+      PlanView plan;
+      plan.request.localization_only = localization_only;
+      plan.request.blacklist_radius_m = blacklist_radius_m_;
+      for (const Eigen::Vector2d& p : progress.blacklisted())
+      {
+        geometry_msgs::Point point;
+        point.x = p.x();
+        point.y = p.y();
+        plan.request.blacklist.push_back(point);
+      }
+      std::optional<Pose2D> view;
+      for (int attempt = 0; attempt < 20 && !view; ++attempt)
+      {
+        if (!plan_client_.call(plan))
+          return end(ExplorationEnd::kFailed, "planner/plan failed");
+        if (plan.response.message == "complete")
+          return end(ExplorationEnd::kComplete, target ? "the target was not reached" : "");
+        if (!plan.response.success)
+        {
+          if (localization_only)
+          {
+            plan.request.localization_only = localization_only = false;
+            continue;
+          }
+          return end(ExplorationEnd::kNoReachableView, plan.response.message);
+        }
+        const geometry_msgs::Point& p = plan.response.goal.pose.position;
+        if (insidePolygon(boundary, Eigen::Vector2d(p.x, p.y)))
+          view = toPose2D(plan.response.goal.pose);
+        else
+          plan.request.blacklist.push_back(p);  // outside the boundary: the next best
+      }
+      if (!view)
+        return end(ExplorationEnd::kNoReachableView, "every view lies outside the boundary");
+
+      const ViewCandidateArray& candidates = plan.response.candidates;
+      char line[256];
+      std::snprintf(line, sizeof(line),
+                    "view %u: known %.1f m^2, path %.2f m, decision %.1f ms over %zu candidates; next (%.2f, %.2f)",
+                    progress.views(), feedback_.known_area_m2, progress.pathLengthM(), candidates.planning_time_ms,
+                    candidates.candidates.size(), view->x_m, view->y_m);
+      NODELET_INFO("%s", line);
+      auto progress_msg = boost::make_shared<std_msgs::String>();
+      progress_msg->data = line;
+      progress_pub_.publish(progress_msg);
+
+      publishState("navigating");
+      std::string error;
+      const Outcome driven = navigate(*view, &progress, &error);
+      if (driven == Outcome::kCancelled)
+        return end(ExplorationEnd::kCancelled, "");
+      if (driven != Outcome::kSucceeded)
+      {
+        // Aborted (not preempted): never again, and the next best without a new view.
+        NODELET_WARN("navigation to (%.2f, %.2f) failed (%s): blacklisted", view->x_m, view->y_m, error.c_str());
+        progress.blacklist(Eigen::Vector2d(view->x_m, view->y_m));
+        scan_here = false;
+        if (++consecutive_aborts >= max_consecutive_aborts_)
+          return end(ExplorationEnd::kNoReachableView, "navigation aborted " + std::to_string(consecutive_aborts) +
+                                                           " goals in a row");
+        continue;
+      }
+      consecutive_aborts = 0;
+    }
+    finish(ExplorationEnd::kCancelled, "shutting down", progress);
+  }
+
+  std::string map_frame_ = "map";
+  std::string base_frame_ = "base_link";
+  GridNavigatorConfig navigation_config_;
+  double view_timeout_s_ = 120.0;
+  double navigation_timeout_s_ = 300.0;
+  double blacklist_radius_m_ = 0.5;
+  int max_consecutive_aborts_ = 5;
+
+  tf2_ros::Buffer tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<AcquireClient> acquire_;
+  std::unique_ptr<MoveBaseClient> move_base_;
+  ros::ServiceClient plan_client_;
+  ros::Publisher state_pub_, progress_pub_;
+  ros::Subscriber map_sub_, report_sub_;
+  ros::ServiceServer pause_srv_, resume_srv_;
+  std::unique_ptr<Server> server_;
+  ExploreFeedback feedback_;  // mission thread only
+  std::atomic<bool> paused_{ false };
+  std::atomic<bool> shutting_down_{ false };
+
+  std::mutex mutex_;  // guards map_ and reports_
+  std::condition_variable report_arrived_;
+  nav_msgs::OccupancyGrid::ConstPtr map_;
+  std::map<ros::Time, RegistrationReport::ConstPtr> reports_;
+};
+
+}  // namespace trinocular_nbv
+
+PLUGINLIB_EXPORT_CLASS(trinocular_nbv::ExplorationNodelet, nodelet::Nodelet)
