@@ -271,20 +271,20 @@ void BM_Icp(benchmark::State& state)
   const Pose2D guess{truth.x_m + kGuessErrorXM, truth.y_m + kGuessErrorYM, truth.yaw_rad + kGuessErrorYawRad};
   const bool crop = state.range(2) != 0;
   const double whole_m = 1e6;
-  const std::vector<Eigen::Vector2d> global_points =
-      data.reference.pointsFacing(Eigen::Vector2d(guess.x_m, guess.y_m), crop ? 5.0 : whole_m);
+  const RegistrationReference reference =
+      data.reference.referenceFacing(Eigen::Vector2d(guess.x_m, guess.y_m), crop ? 5.0 : whole_m);
   const LocalMapRegistration registration{LocalMapRegistrationConfig()};
   RegistrationResult result;
   for (auto _ : state)
   {
-    result = registration.registerLocalMap(global_points, points_local, guess);
+    result = registration.registerLocalMap(reference, points_local, guess);
     benchmark::DoNotOptimize(result.pose_map.x_m);
   }
   if (!result.accepted)
     std::fprintf(stderr, "BM_Icp map_m %d sweeps %zu: registration rejected: %s\n", static_cast<int>(state.range(0)),
                  sweeps, result.reason.c_str());
   state.counters["points_2d"] = static_cast<double>(points_local.size());
-  state.counters["global_points"] = static_cast<double>(global_points.size());
+  state.counters["global_points"] = static_cast<double>(reference.points_map.size());
   state.counters["accepted"] = result.accepted ? 1.0 : 0.0;
   state.counters["icp_iterations"] = result.iterations;
   state.counters["matched"] = result.matched_points;

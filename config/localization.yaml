@@ -18,10 +18,11 @@ transform_tolerance_s: 0.1
 max_points: 2000000
 
 # The 2D scan of a local map: points with min_obstacle_height_m <= z <= max_obstacle_height_m (local frame)
-# thinned to one per scan_cell_m cell [m]. Defaults 0.05, 2.0, 0.05.
+# thinned to one per scan_cell_m cell [m]; finer than the reference's cells, so that a door jamb's 10 cm end
+# face, often the only feature along a corridor, has several points to match. Defaults 0.05, 2.0, 0.02.
 min_obstacle_height_m: 0.05
 max_obstacle_height_m: 2.0
-scan_cell_m: 0.05
+scan_cell_m: 0.02
 # Least points of a scan cell that counts: a surface puts dozens of points into a cell, a wrong stereo match
 # scatters single ones. Default 3.
 min_cell_points: 3
@@ -42,16 +43,28 @@ icp_alfa: 0.5
 # Use every n-th local point for correspondences (>= 1). Default 2.
 icp_decimation: 2
 
-# Point-to-line refinement, information matrix and covariance.
+# Refinement (point-to-line residuals, point-to-point at global points without a normal), information matrix
+# and covariance.
 # A local point matches the nearest global point within this distance [m]. Default 0.1.
 match_distance_m: 0.1
-# Global neighbours of the PCA normal of a global point (>= 3). Default 8.
+# A global point without a normal of its own (see reference_cell_m) gets the PCA normal of its neighbours
+# within normal_radius_m (or of its normal_neighbours nearest, >= 3, where fewer than three are that near)
+# if their minor scatter axis is below max_line_ratio (0, 1] times the major one, else a point-to-point
+# residual: a door jamb's 10 cm end face must not borrow the wall across the door as its line [m].
+# Defaults 8, 0.12, 0.1.
 normal_neighbours: 8
-# Gauss-Newton point-to-line steps after ICP (0 = off). Default 20.
+normal_radius_m: 0.12
+max_line_ratio: 0.1
+# Gauss-Newton steps after ICP, from ICP's pose and from the odometry guess (0 = off). Default 20.
 refinement_iterations: 20
-# Scale of the Cauchy weight of each point-to-line residual in the refinement: a surface seen for the
-# first time near a known one (centimetres off) must not pull the pose [m]. Default 0.01.
+# Scale of the Cauchy weight of each residual in the refinement: a surface seen for the first time near a
+# known one (centimetres off) must not pull the pose [m]. Default 0.01.
 robust_scale_m: 0.01
+# Of the two refined poses the lower robust cost wins; a local point without a global partner that falls
+# into space the map has seen free costs this many times one in unknown space (>= 1): along a corridor a
+# pose slid toward the known part matches more of the newly seen walls, but puts the door jambs into door
+# openings seen free. Default 10.
+free_space_penalty: 10.0
 # Floor of the residual sigma that scales the covariance [m]. Default 0.005.
 min_residual_sigma_m: 0.005
 # Standard deviation given to a direction the geometry does not constrain; also on the diagonal of the
@@ -69,10 +82,11 @@ min_matched_points: 50
 # Defaults 0.5, 0.2618.
 max_correction_m: 0.5
 max_correction_rad: 0.2618
-# Least smallest normalised eigenvalue of the point-to-line information matrix (about the fraction of matched
-# points that constrain the weakest direction): one straight wall gives ~0.001, an L with a 10 % side ~0.1.
-# Default 0.02.
-min_information_eigenvalue: 0.02
+# Least smallest normalised eigenvalue of the information matrix (about the fraction of matched points that
+# constrain the weakest direction): one straight wall gives ~0.001 (an office corridor with its door jambs
+# cut out 0.001 to 0.005), a corridor stop whose only features are two door jambs 0.02 to 0.05, an L with a
+# 10 % side ~0.1. Default 0.01.
+min_information_eigenvalue: 0.01
 
 # Half-width of the square around the odometry guess whose reference points go into the ICP; must exceed
 # the sensor's range (3 m) plus the largest correction, and keeps the ICP's cost independent of the map's
@@ -82,3 +96,6 @@ reference_radius_m: 5.0
 # rarely repeat. While fewer than 4 * min_matched_points such cells lie near the guess (a young map), all
 # cells are used. Default 2.
 reference_min_views: 2
+# Edge of the reference's cells, one registered obstacle point each, with the normal of the local map's
+# points in the cell where they lie along a line [m]. Default 0.05.
+reference_cell_m: 0.05

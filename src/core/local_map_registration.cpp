@@ -39,6 +39,21 @@ std::vector<Eigen::Vector2d> finitePoints(const std::vector<Eigen::Vector2d>& po
   return finite;
 }
 
+/// The finite points of a reference with their normals (zero where unknown or not finite).
+void finiteReference(const RegistrationReference& reference, std::vector<Eigen::Vector2d>* points,
+                     std::vector<Eigen::Vector2d>* normals)
+{
+  const bool with_normals = reference.normals_map.size() == reference.points_map.size();
+  for (std::size_t i = 0; i < reference.points_map.size(); ++i)
+  {
+    if (!reference.points_map[i].allFinite())
+      continue;
+    points->push_back(reference.points_map[i]);
+    const Eigen::Vector2d n = with_normals ? reference.normals_map[i] : Eigen::Vector2d::Zero();
+    normals->push_back(n.allFinite() ? n : Eigen::Vector2d::Zero());
+  }
+}
+
 void fillMap(const std::vector<Eigen::Vector2d>& points, mrpt::maps::CSimplePointsMap* map)
 {
   map->clear();
@@ -47,44 +62,81 @@ void fillMap(const std::vector<Eigen::Vector2d>& points, mrpt::maps::CSimplePoin
     map->insertPoint(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f);
 }
 
-/// Unit normal of each global point: the minor axis of its k nearest neighbours.
-std::vector<Eigen::Vector2d> estimateNormals(const mrpt::maps::CSimplePointsMap& map,
-                                             const std::vector<Eigen::Vector2d>& points, int neighbours)
+/// The metric n n^T of a point-to-line residual.
+Eigen::Matrix2d lineMetric(const Eigen::Vector2d& normal)
 {
-  std::vector<Eigen::Vector2d> normals(points.size(), Eigen::Vector2d::UnitX());
+  const Eigen::Vector2d n = normal.normalized();
+  return n * n.transpose();
+}
+
+/**
+ * Residual metric of each global point: n n^T (point-to-line) with its known normal (a unit vector in
+ * `normals`), else with the normal of its neighbours where they lie along a line (minor scatter axis below
+ * max_line_ratio times the major one), else the identity (point-to-point). The neighbours are those
+ * within radius_m, or the `neighbours` nearest where fewer than three are (a wall seen sparsely at range):
+ * the 8 nearest points of a door jamb's 10 cm end face reach across the door to the other jamb, and their
+ * line would turn the jamb's normal along the wall, dropping the only constraint along a corridor. A
+ * corner, a jamb or a lone point gets no normal; its point-to-point residual constrains both directions.
+ */
+std::vector<Eigen::Matrix2d> estimateMetrics(const mrpt::maps::CSimplePointsMap& map,
+                                             const std::vector<Eigen::Vector2d>& points,
+                                             const std::vector<Eigen::Vector2d>& normals, int neighbours,
+                                             double radius_m, double max_line_ratio)
+{
+  std::vector<Eigen::Matrix2d> metrics(points.size(), Eigen::Matrix2d::Identity());
   const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(neighbours), points.size());
-  if (k < 2)
-    return normals;
+  const float radius_sqr = static_cast<float>(radius_m * radius_m);
   std::vector<std::size_t> indices;
   std::vector<float> dist_sqr;
   for (std::size_t i = 0; i < points.size(); ++i)
   {
+    if (std::abs(normals[i].norm() - 1.0) < 1e-3)
+    {
+      metrics[i] = lineMetric(normals[i]);
+      continue;
+    }
     map.kdTreeNClosestPoint2DIdx(static_cast<float>(points[i].x()), static_cast<float>(points[i].y()), k, indices,
                                  dist_sqr);
+    const std::size_t within = static_cast<std::size_t>(
+        std::count_if(dist_sqr.begin(), dist_sqr.end(), [&](float d) { return d <= radius_sqr; }));
+    const std::size_t n = within >= 3 ? within : indices.size();
+    if (n < 3)
+      continue;
+    // kdTreeNClosestPoint2DIdx sorts by distance, so the first n are the nearest.
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    for (std::size_t j : indices)
-      mean += points[j];
-    mean /= static_cast<double>(indices.size());
+    for (std::size_t j = 0; j < n; ++j)
+      mean += points[indices[j]];
+    mean /= static_cast<double>(n);
     Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
-    for (std::size_t j : indices)
-      scatter += (points[j] - mean) * (points[j] - mean).transpose();
+    for (std::size_t j = 0; j < n; ++j)
+      scatter += (points[indices[j]] - mean) * (points[indices[j]] - mean).transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(scatter);
-    normals[i] = solver.eigenvectors().col(0).normalized();
+    if (solver.eigenvalues()(0) <= max_line_ratio * solver.eigenvalues()(1))
+      metrics[i] = lineMetric(solver.eigenvectors().col(0));
   }
-  return normals;
+  return metrics;
 }
 
 struct Match
 {
   Eigen::Vector2d point_map;  ///< local point transformed into the map frame
-  Eigen::Vector2d normal;     ///< normal of its global partner
-  double residual_m;          ///< signed point-to-line distance
+  Eigen::Matrix2d metric;     ///< residual metric of its global partner (see estimateMetrics)
+  Eigen::Vector2d offset_m;   ///< local point minus its global partner
+  double residual_m;          ///< the offset's length in the metric: point-to-line or point-to-point distance
 };
 
+/// The Cauchy weight 1 / (1 + (r / scale)^2) of a match.
+double cauchyWeight(const Match& m, double scale_m)
+{
+  return 1.0 / (1.0 + m.residual_m * m.residual_m / (scale_m * scale_m));
+}
+
+/// The local points at `pose` with a global partner within max_distance_m; the others, in the map frame, go
+/// to unmatched_map unless it is null.
 std::vector<Match> findMatches(const mrpt::maps::CSimplePointsMap& map, const std::vector<Eigen::Vector2d>& points_map,
-                               const std::vector<Eigen::Vector2d>& normals_map,
+                               const std::vector<Eigen::Matrix2d>& metrics,
                                const std::vector<Eigen::Vector2d>& points_local, const Pose2D& pose,
-                               double max_distance_m)
+                               double max_distance_m, std::vector<Eigen::Vector2d>* unmatched_map = nullptr)
 {
   const Eigen::Rotation2Dd rotation(pose.yaw_rad);
   const Eigen::Vector2d translation(pose.x_m, pose.y_m);
@@ -97,21 +149,29 @@ std::vector<Match> findMatches(const mrpt::maps::CSimplePointsMap& map, const st
     float dist_sqr = 0.0f;
     const std::size_t index = map.kdTreeClosestPoint2D(static_cast<float>(w.x()), static_cast<float>(w.y()), dist_sqr);
     if (dist_sqr > max_dist_sqr)
+    {
+      if (unmatched_map)
+        unmatched_map->push_back(w);
       continue;
-    const Eigen::Vector2d& n = normals_map[index];
-    matches.push_back({w, n, n.dot(w - points_map[index])});
+    }
+    const Eigen::Vector2d offset = w - points_map[index];
+    const Eigen::Matrix2d& metric = metrics[index];
+    matches.push_back({w, metric, offset, std::sqrt(std::max(offset.dot(metric * offset), 0.0))});
   }
   return matches;
 }
 
-/// d(residual)/d(x, y, yaw) of a pose with translation t: the point moves by perp(w - t) per radian.
-Eigen::Vector3d jacobian(const Match& m, const Eigen::Vector2d& rotation_centre)
+/// d(offset)/d(x, y, yaw) of a pose with translation t: the point moves by perp(w - t) per radian.
+Eigen::Matrix<double, 2, 3> jacobian(const Match& m, const Eigen::Vector2d& rotation_centre)
 {
   const Eigen::Vector2d arm = m.point_map - rotation_centre;
-  return Eigen::Vector3d(m.normal.x(), m.normal.y(), m.normal.dot(Eigen::Vector2d(-arm.y(), arm.x())));
+  Eigen::Matrix<double, 2, 3> J;
+  J << 1.0, 0.0, -arm.y(), 0.0, 1.0, arm.x();
+  return J;
 }
 
-/// A refined pose and its robust cost: the Cauchy loss of every local point, unmatched ones at the match distance.
+/// A refined pose and its robust cost: the Cauchy loss of every local point, an unmatched one at the match
+/// distance, or free_space_penalty times that where it falls into space the map holds free.
 struct Refinement
 {
   Pose2D pose;
@@ -123,12 +183,12 @@ double cauchyLoss(double residual_m, double scale_m)
   return 0.5 * scale_m * scale_m * std::log1p(residual_m * residual_m / (scale_m * scale_m));
 }
 
-/// Gauss-Newton on the point-to-line residuals (iteratively reweighted, Cauchy, annealed). A damping of 1e-6 of the
-/// trace keeps a sliding (rank-deficient) direction from running away; such a registration is rejected
+/// Gauss-Newton on the residuals in their metrics (iteratively reweighted, Cauchy, annealed). A damping of 1e-6 of
+/// the trace keeps a sliding (rank-deficient) direction from running away; such a registration is rejected
 /// later anyway.
 Refinement refine(const LocalMapRegistrationConfig& config, const mrpt::maps::CSimplePointsMap& map_global,
-                  const std::vector<Eigen::Vector2d>& global, const std::vector<Eigen::Vector2d>& normals,
-                  const std::vector<Eigen::Vector2d>& local, const Pose2D& start)
+                  const std::vector<Eigen::Vector2d>& global, const std::vector<Eigen::Matrix2d>& metrics,
+                  const std::vector<Eigen::Vector2d>& local, const FreeSpaceQuery& is_free, const Pose2D& start)
 {
   Pose2D pose = start;
   // The Cauchy scale anneals from the match distance down to robust_scale_m: a start a few centimetres off
@@ -137,8 +197,7 @@ Refinement refine(const LocalMapRegistrationConfig& config, const mrpt::maps::CS
   for (int it = 0; it < config.refinement_iterations; ++it)
   {
     scale_m = std::max(config.robust_scale_m, 0.5 * scale_m);
-    const double c_sqr = scale_m * scale_m;
-    const std::vector<Match> matches = findMatches(map_global, global, normals, local, pose, config.match_distance_m);
+    const std::vector<Match> matches = findMatches(map_global, global, metrics, local, pose, config.match_distance_m);
     if (matches.size() < 3)
       break;
     const Eigen::Vector2d t(pose.x_m, pose.y_m);
@@ -146,10 +205,10 @@ Refinement refine(const LocalMapRegistrationConfig& config, const mrpt::maps::CS
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     for (const Match& m : matches)
     {
-      const Eigen::Vector3d J = jacobian(m, t);
-      const double w = 1.0 / (1.0 + m.residual_m * m.residual_m / c_sqr);
-      H += w * J * J.transpose();
-      g += w * J * m.residual_m;
+      const Eigen::Matrix<double, 2, 3> J = jacobian(m, t);
+      const double w = cauchyWeight(m, scale_m);
+      H += w * J.transpose() * m.metric * J;
+      g += w * J.transpose() * m.metric * m.offset_m;
     }
     H += 1e-6 * H.trace() * Eigen::Matrix3d::Identity();
     const Eigen::Vector3d delta = -H.ldlt().solve(g);
@@ -162,11 +221,15 @@ Refinement refine(const LocalMapRegistrationConfig& config, const mrpt::maps::CS
     if (delta.head<2>().norm() < 1e-6 && std::abs(delta.z()) < 1e-7)
       break;
   }
-  const std::vector<Match> matches = findMatches(map_global, global, normals, local, pose, config.match_distance_m);
-  Refinement result{pose, cauchyLoss(config.match_distance_m, config.robust_scale_m) *
-                              static_cast<double>(local.size() - matches.size())};
+  std::vector<Eigen::Vector2d> unmatched;
+  const std::vector<Match> matches =
+      findMatches(map_global, global, metrics, local, pose, config.match_distance_m, &unmatched);
+  Refinement result{pose, 0.0};
   for (const Match& m : matches)
     result.cost += cauchyLoss(m.residual_m, config.robust_scale_m);
+  const double unmatched_loss = cauchyLoss(config.match_distance_m, config.robust_scale_m);
+  for (const Eigen::Vector2d& w : unmatched)
+    result.cost += is_free && is_free(w) ? config.free_space_penalty * unmatched_loss : unmatched_loss;
   return result;
 }
 
@@ -189,10 +252,16 @@ std::string LocalMapRegistrationConfig::validate() const
     return "match_distance_m must be positive";
   if (normal_neighbours < 3)
     return "normal_neighbours must be at least 3";
+  if (!finitePositive(normal_radius_m))
+    return "normal_radius_m must be positive";
+  if (!(finitePositive(max_line_ratio) && max_line_ratio <= 1.0))
+    return "max_line_ratio must lie in (0, 1]";
   if (refinement_iterations < 0)
     return "refinement_iterations must be non-negative";
   if (!finitePositive(robust_scale_m))
     return "robust_scale_m must be positive";
+  if (!(std::isfinite(free_space_penalty) && free_space_penalty >= 1.0))
+    return "free_space_penalty must be at least 1";
   if (!finitePositive(min_residual_sigma_m))
     return "min_residual_sigma_m must be positive";
   if (!finitePositive(unconstrained_sigma_m))
@@ -218,7 +287,7 @@ LocalMapRegistration::LocalMapRegistration(const LocalMapRegistrationConfig& con
     throw std::invalid_argument("local map registration: " + error);
 }
 
-RegistrationResult LocalMapRegistration::registerLocalMap(const std::vector<Eigen::Vector2d>& points_map,
+RegistrationResult LocalMapRegistration::registerLocalMap(const RegistrationReference& reference,
                                                           const std::vector<Eigen::Vector2d>& points_local,
                                                           const Pose2D& guess_map_local) const
 {
@@ -230,7 +299,8 @@ RegistrationResult LocalMapRegistration::registerLocalMap(const std::vector<Eige
     result.reason = "odometry guess is not finite";
     return result;
   }
-  const std::vector<Eigen::Vector2d> global = finitePoints(points_map);
+  std::vector<Eigen::Vector2d> global, global_normals;
+  finiteReference(reference, &global, &global_normals);
   const std::vector<Eigen::Vector2d> local = finitePoints(points_local);
   const auto too_few = [&](const char* name, std::size_t finite, std::size_t total) {
     return std::string(name) + " has " + std::to_string(finite) + " finite points (" + std::to_string(total - finite) +
@@ -238,7 +308,7 @@ RegistrationResult LocalMapRegistration::registerLocalMap(const std::vector<Eige
   };
   if (global.size() < static_cast<std::size_t>(config_.min_matched_points))
   {
-    result.reason = too_few("global map", global.size(), points_map.size());
+    result.reason = too_few("global map", global.size(), reference.points_map.size());
     return result;
   }
   if (local.size() < static_cast<std::size_t>(config_.min_matched_points))
@@ -260,7 +330,7 @@ RegistrationResult LocalMapRegistration::registerLocalMap(const std::vector<Eige
   icp.options.ALFA = config_.icp_alfa;
   icp.options.smallestThresholdDist = config_.icp_threshold_dist_end_m;
   icp.options.corresponding_points_decimation = static_cast<uint32_t>(config_.icp_decimation);
-  icp.options.skip_cov_calculation = true;  // our covariance comes from the point-to-line information below
+  icp.options.skip_cov_calculation = true;  // our covariance comes from the information of the refinement below
   icp.options.doRANSAC = false;
 
   Pose2D pose = guess_map_local;
@@ -284,19 +354,21 @@ RegistrationResult LocalMapRegistration::registerLocalMap(const std::vector<Eige
     return result;
   }
 
-  const std::vector<Eigen::Vector2d> normals = estimateNormals(map_global, global, config_.normal_neighbours);
+  const std::vector<Eigen::Matrix2d> metrics = estimateMetrics(
+      map_global, global, global_normals, config_.normal_neighbours, config_.normal_radius_m, config_.max_line_ratio);
 
-  // Point-to-line refinement from two starts, MRPT's result and the odometry guess; the lower robust cost
-  // wins. Point-to-point ICP can slide along a corridor whose only features are door jambs, while
-  // odometry between two stops is off by centimetres only, inside the refinement's reach.
-  const Refinement from_icp = refine(config_, map_global, global, normals, local, pose);
-  const Refinement from_guess = refine(config_, map_global, global, normals, local, guess_map_local);
+  // Refinement from two starts, MRPT's result and the odometry guess; the lower robust cost wins. Point-to-point
+  // ICP can slide along a corridor whose only features are door jambs (it matches more of the newly seen walls
+  // there), while odometry between two stops is off by centimetres only, inside the refinement's reach; the
+  // slid pose's lower cost for its larger overlap is outweighed by its jambs in door openings seen free.
+  const Refinement from_icp = refine(config_, map_global, global, metrics, local, reference.is_free, pose);
+  const Refinement from_guess = refine(config_, map_global, global, metrics, local, reference.is_free, guess_map_local);
   pose = from_guess.cost < from_icp.cost ? from_guess.pose : from_icp.pose;
   result.pose_map = pose;
   result.correction_m = std::hypot(pose.x_m - guess_map_local.x_m, pose.y_m - guess_map_local.y_m);
   result.correction_rad = std::abs(wrapAngle(pose.yaw_rad - guess_map_local.yaw_rad));
 
-  const std::vector<Match> matches = findMatches(map_global, global, normals, local, pose, config_.match_distance_m);
+  const std::vector<Match> matches = findMatches(map_global, global, metrics, local, pose, config_.match_distance_m);
   result.matched_points = static_cast<int>(matches.size());
   if (matches.size() >= 3)
   {
@@ -322,13 +394,12 @@ RegistrationResult LocalMapRegistration::registerLocalMap(const std::vector<Eige
     // surface near a known one) would otherwise lend its arbitrary normal to a direction nothing constrains.
     Eigen::Matrix3d H_normalised = Eigen::Matrix3d::Zero();
     double weight_sum = 0.0;
-    const double c_sqr = config_.robust_scale_m * config_.robust_scale_m;
     for (const Match& m : matches)
     {
-      Eigen::Vector3d J = jacobian(m, centroid);
-      J.z() /= rms_radius_m;
-      const double w = 1.0 / (1.0 + m.residual_m * m.residual_m / c_sqr);
-      H_normalised += w * J * J.transpose();
+      Eigen::Matrix<double, 2, 3> J = jacobian(m, centroid);
+      J.col(2) /= rms_radius_m;
+      const double w = cauchyWeight(m, config_.robust_scale_m);
+      H_normalised += w * J.transpose() * m.metric * J;
       weight_sum += w;
     }
     H_normalised /= weight_sum;

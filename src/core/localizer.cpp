@@ -94,8 +94,9 @@ bool Localizer::mapFromOdom(Pose2D* map_from_odom) const
 }
 
 LocalizationResult Localizer::localize(const std::vector<MapFrame>& frames_local, const Pose2D& odom_base,
-                                       const std::vector<Eigen::Vector2d>& points_map)
+                                       const RegistrationReference& reference)
 {
+  const std::vector<Eigen::Vector2d>& points_map = reference.points_map;
   LocalizationResult result;
   RegistrationResult& r = result.registration;
   bool initialized;
@@ -143,7 +144,7 @@ LocalizationResult Localizer::localize(const std::vector<MapFrame>& frames_local
   }
   else
   {
-    r = registration_.registerLocalMap(points_map, points_local, result.guess_map_base);
+    r = registration_.registerLocalMap(reference, points_local, result.guess_map_base);
     if (!r.accepted)
       return reject(r.reason);
     result.pose_map_base = r.pose_map;

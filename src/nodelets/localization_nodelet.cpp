@@ -1,6 +1,5 @@
 // Localization nodelet: registers each local map against the global map (core class Localizer: MRPT ICP from
 // the odometry guess, acceptance tests) and broadcasts map -> odom (REP 105).
-#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -103,6 +102,7 @@ class LocalizationNodelet : public nodelet::Nodelet
       pnh.param("max_points", max_points_, max_points_);
       pnh.param("reference_radius_m", reference_radius_m_, reference_radius_m_);
       pnh.param("reference_min_views", reference_min_views_, reference_min_views_);
+      pnh.param("reference_cell_m", reference_cell_m_, reference_cell_m_);
       for (const std::string* frame : {&map_frame_, &odom_frame_, &base_frame_})
         if (frame->empty() || (*frame)[0] == '/')
           throw std::invalid_argument(
@@ -120,10 +120,12 @@ class LocalizationNodelet : public nodelet::Nodelet
         throw std::invalid_argument("~reference_radius_m must be positive");
       if (reference_min_views_ < 1)
         throw std::invalid_argument("~reference_min_views must be at least 1");
+      if (!(std::isfinite(reference_cell_m_) && reference_cell_m_ > 0.0))
+        throw std::invalid_argument("~reference_cell_m must be positive");
       if (max_points_ < 1)
         throw std::invalid_argument("~max_points must be at least 1");
       localizer_ = std::make_unique<Localizer>(config);
-      reference_ = ObstaclePointMap(config.scan_cell_m);
+      reference_ = ObstaclePointMap(reference_cell_m_);
     }
     catch (const std::exception& e)
     {
@@ -203,8 +205,8 @@ class LocalizationNodelet : public nodelet::Nodelet
 
   // The ICP reference around the odometry guess: the registered obstacle points of earlier local maps that
   // face the guess and lie in cells the map does not hold free, or, before there are any, the occupied
-  // cells of the `map` topic (e.g. a map made earlier).
-  std::vector<Eigen::Vector2d> referenceNear(const Pose2D& odom_base)
+  // cells of the `map` topic (e.g. a map made earlier); with the map's free space.
+  RegistrationReference referenceNear(const Pose2D& odom_base)
   {
     Pose2D map_from_odom;
     localizer_->mapFromOdom(&map_from_odom);
@@ -212,23 +214,28 @@ class LocalizationNodelet : public nodelet::Nodelet
     const Eigen::Vector2d centre(guess.x_m, guess.y_m);
     const Eigen::Vector2d radius = Eigen::Vector2d::Constant(reference_radius_m_);
     std::lock_guard<std::mutex> lock(map_mutex_);
+    RegistrationReference reference;
+    // A copy: its grid is shared and immutable, while map_ may be replaced during the registration.
+    reference.is_free = [map = map_](const Eigen::Vector2d& p) { return map.isFree(p.x(), p.y()); };
     if (!reference_.empty())
     {
       // Cells seen by two views, unless the map is still too young to have enough of them.
-      std::vector<Eigen::Vector2d> points = reference_.pointsFacing(centre, reference_radius_m_, reference_min_views_);
-      if (points.size() < 4 * static_cast<std::size_t>(localizer_->config().registration.min_matched_points))
-        points = reference_.pointsFacing(centre, reference_radius_m_);
+      RegistrationReference facing = reference_.referenceFacing(centre, reference_radius_m_, reference_min_views_);
+      if (facing.points_map.size() < 4 * static_cast<std::size_t>(localizer_->config().registration.min_matched_points))
+        facing = reference_.referenceFacing(centre, reference_radius_m_);
       // A reference point in a cell the map has since seen free was a wrong stereo match (or moved away).
-      points.erase(std::remove_if(points.begin(), points.end(),
-                                  [&](const Eigen::Vector2d& p) { return map_.isFree(p.x(), p.y()); }),
-                   points.end());
-      return points;
+      for (std::size_t i = 0; i < facing.points_map.size(); ++i)
+        if (!map_.isFree(facing.points_map[i].x(), facing.points_map[i].y()))
+        {
+          reference.points_map.push_back(facing.points_map[i]);
+          reference.normals_map.push_back(facing.normals_map[i]);
+        }
+      return reference;
     }
-    std::vector<Eigen::Vector2d> points;
     for (const Eigen::Vector2d& p : *map_.points)
       if (((p - centre).array().abs() <= radius.array()).all())
-        points.push_back(p);
-    return points;
+        reference.points_map.push_back(p);
+    return reference;
   }
 
   void publish(const LocalMap& msg, const LocalizationResult& result)
@@ -488,6 +495,7 @@ class LocalizationNodelet : public nodelet::Nodelet
   int max_points_ = 2000000;
   double reference_radius_m_ = 5.0;
   int reference_min_views_ = 2;
+  double reference_cell_m_ = 0.05;
 
   // Threading: the callbacks of the subscriptions and the timer may run concurrently (manager threads), each
   // subscription's one at a time. map_mutex_ guards map_ (the ICP works on a copy of its points pointer, not under

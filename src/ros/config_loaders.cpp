@@ -204,8 +204,11 @@ LocalMapRegistrationConfig loadLocalMapRegistrationConfig(const ros::NodeHandle&
   load(pnh, "icp_decimation", &c.icp_decimation);
   load(pnh, "match_distance_m", &c.match_distance_m);
   load(pnh, "normal_neighbours", &c.normal_neighbours);
+  load(pnh, "normal_radius_m", &c.normal_radius_m);
+  load(pnh, "max_line_ratio", &c.max_line_ratio);
   load(pnh, "refinement_iterations", &c.refinement_iterations);
   load(pnh, "robust_scale_m", &c.robust_scale_m);
+  load(pnh, "free_space_penalty", &c.free_space_penalty);
   load(pnh, "min_residual_sigma_m", &c.min_residual_sigma_m);
   load(pnh, "unconstrained_sigma_m", &c.unconstrained_sigma_m);
   load(pnh, "min_goodness", &c.min_goodness);

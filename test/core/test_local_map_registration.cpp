@@ -84,6 +84,14 @@ Scene roomScene(double range_m = 4.0)
   return scene;
 }
 
+/// A reference of points only: no normals, no free space.
+RegistrationReference pointsOnly(const Points& points_map)
+{
+  RegistrationReference reference;
+  reference.points_map = points_map;
+  return reference;
+}
+
 Pose2D offset(const Pose2D& pose, double dx_m, double dy_m, double dyaw_rad)
 {
   return {pose.x_m + dx_m, pose.y_m + dy_m, pose.yaw_rad + dyaw_rad};
@@ -115,7 +123,7 @@ TEST(LocalMapRegistration, RecoversKnownOffsets)
   for (const Case& c : cases)
   {
     const Pose2D guess = offset(scene.truth, c.dx_m, c.dy_m, c.dyaw_deg * kDeg);
-    const RegistrationResult r = registration.registerLocalMap(scene.global, scene.local, guess);
+    const RegistrationResult r = registration.registerLocalMap(pointsOnly(scene.global), scene.local, guess);
     const double et = translationError(r.pose_map, scene.truth);
     const double ey = yawError(r.pose_map, scene.truth);
     std::printf("offset (%5.2f, %5.2f) m %5.1f deg: error %.4f m %.4f deg, goodness %.3f, matched %d, "
@@ -139,8 +147,8 @@ TEST(LocalMapRegistration, RecoversKnownOffsets)
   // For information: MRPT's point-to-point ICP alone, without the point-to-line refinement.
   LocalMapRegistrationConfig icp_only;
   icp_only.refinement_iterations = 0;
-  const RegistrationResult r =
-      LocalMapRegistration(icp_only).registerLocalMap(scene.global, scene.local, offset(scene.truth, 0.2, 0, -8 * kDeg));
+  const RegistrationResult r = LocalMapRegistration(icp_only).registerLocalMap(pointsOnly(scene.global), scene.local,
+                                                                               offset(scene.truth, 0.2, 0, -8 * kDeg));
   std::printf("MRPT ICP only (0.20 m, -8 deg): error %.4f m %.4f deg\n", translationError(r.pose_map, scene.truth),
               yawError(r.pose_map, scene.truth) / kDeg);
 }
@@ -164,7 +172,7 @@ TEST(LocalMapRegistration, ConvergenceBasin)
     for (int k = 0; k < kDirections; ++k)
     {
       const double a = 2.0 * M_PI * k / kDirections;
-      ok += recovered(registration.registerLocalMap(scene.global, scene.local,
+      ok += recovered(registration.registerLocalMap(pointsOnly(scene.global), scene.local,
                                                     offset(scene.truth, e * std::cos(a), e * std::sin(a), 0.0)),
                       scene.truth);
     }
@@ -181,7 +189,8 @@ TEST(LocalMapRegistration, ConvergenceBasin)
   {
     int ok = 0;
     for (double sign : {-1.0, 1.0})
-      ok += recovered(registration.registerLocalMap(scene.global, scene.local, offset(scene.truth, 0, 0, sign * e * kDeg)),
+      ok += recovered(registration.registerLocalMap(pointsOnly(scene.global), scene.local,
+                                                    offset(scene.truth, 0, 0, sign * e * kDeg)),
                       scene.truth);
     std::printf("  %4.1f deg: %d\n", e, ok);
     if (ok < 2)
@@ -207,7 +216,7 @@ TEST(LocalMapRegistration, ConvergenceBasin)
         {
           const double a = 2.0 * M_PI * k / kDirections;
           ok += recovered(registration.registerLocalMap(
-                              scene.global, scene.local,
+                              pointsOnly(scene.global), scene.local,
                               offset(scene.truth, e * std::cos(a), e * std::sin(a), sign * rot * kDeg)),
                           scene.truth);
         }
@@ -235,7 +244,8 @@ TEST(LocalMapRegistration, StraightWallIsFeatureless)
       seen.push_back(p);
   const Points local = toLocal(seen, truth);
   const LocalMapRegistration registration{LocalMapRegistrationConfig()};
-  const RegistrationResult r = registration.registerLocalMap(global, local, offset(truth, 0.05, 0.03, 1.0 * kDeg));
+  const RegistrationResult r =
+      registration.registerLocalMap(pointsOnly(global), local, offset(truth, 0.05, 0.03, 1.0 * kDeg));
   std::printf("straight wall: eigenvalues %.5f %.5f %.5f, weakest (%.2f %.2f %.2f), goodness %.3f, sigma x %.3g m, "
               "reason: %s\n",
               r.information_eigenvalues(0), r.information_eigenvalues(1), r.information_eigenvalues(2),
@@ -260,7 +270,8 @@ TEST(LocalMapRegistration, LShapeConstrainsAllDof)
   const Pose2D truth{1.5, 1.0, -0.2};
   const Points local = toLocal(sample(corner, 0.03, 0.003, 6), truth);
   const LocalMapRegistration registration{LocalMapRegistrationConfig()};
-  const RegistrationResult r = registration.registerLocalMap(global, local, offset(truth, -0.1, 0.1, 4.0 * kDeg));
+  const RegistrationResult r =
+      registration.registerLocalMap(pointsOnly(global), local, offset(truth, -0.1, 0.1, 4.0 * kDeg));
   std::printf("L shape: eigenvalues %.4f %.4f %.4f, error %.4f m %.4f deg\n", r.information_eigenvalues(0),
               r.information_eigenvalues(1), r.information_eigenvalues(2), translationError(r.pose_map, truth),
               yawError(r.pose_map, truth) / kDeg);
@@ -276,7 +287,7 @@ TEST(LocalMapRegistration, KidnapIsRejected)
   for (double sign : {-1.0, 1.0})
   {
     const Pose2D guess = offset(scene.truth, sign * 1.0 / std::sqrt(2.0), 1.0 / std::sqrt(2.0), sign * 30.0 * kDeg);
-    const RegistrationResult r = registration.registerLocalMap(scene.global, scene.local, guess);
+    const RegistrationResult r = registration.registerLocalMap(pointsOnly(scene.global), scene.local, guess);
     std::printf("kidnap 1 m / %+.0f deg: correction %.3f m %.1f deg, goodness %.3f, reason: %s\n", sign * 30.0,
                 r.correction_m, r.correction_rad / kDeg, r.goodness, r.reason.c_str());
     EXPECT_FALSE(r.accepted);
@@ -297,7 +308,8 @@ TEST(LocalMapRegistration, MostlyUnmappedLocalMapIsRejected)
   for (const auto& p : sample(unmapped, 0.015, 0.003, 7))
     scene.local.push_back(p);
   const LocalMapRegistration registration{LocalMapRegistrationConfig()};
-  const RegistrationResult r = registration.registerLocalMap(scene.global, scene.local, offset(scene.truth, 0.1, 0, 0.05));
+  const RegistrationResult r =
+      registration.registerLocalMap(pointsOnly(scene.global), scene.local, offset(scene.truth, 0.1, 0, 0.05));
   std::printf("mostly unmapped: goodness %.3f, matched %d of %zu, reason: %s\n", r.goodness, r.matched_points,
               scene.local.size(), r.reason.c_str());
   EXPECT_FALSE(r.accepted);
@@ -310,20 +322,20 @@ TEST(LocalMapRegistration, EmptyAndNonFiniteInputsAreRejected)
   const LocalMapRegistration registration{LocalMapRegistrationConfig()};
   const double nan = std::numeric_limits<double>::quiet_NaN();
 
-  RegistrationResult r = registration.registerLocalMap({}, scene.local, scene.truth);
+  RegistrationResult r = registration.registerLocalMap(RegistrationReference(), scene.local, scene.truth);
   EXPECT_FALSE(r.accepted);
   EXPECT_NE(r.reason.find("global map"), std::string::npos) << r.reason;
 
-  r = registration.registerLocalMap(scene.global, {}, scene.truth);
+  r = registration.registerLocalMap(pointsOnly(scene.global), {}, scene.truth);
   EXPECT_FALSE(r.accepted);
   EXPECT_NE(r.reason.find("local map"), std::string::npos) << r.reason;
 
   const Points all_nan(500, Eigen::Vector2d(nan, 1.0));
-  r = registration.registerLocalMap(scene.global, all_nan, scene.truth);
+  r = registration.registerLocalMap(pointsOnly(scene.global), all_nan, scene.truth);
   EXPECT_FALSE(r.accepted);
   EXPECT_NE(r.reason.find("500 non-finite"), std::string::npos) << r.reason;
 
-  r = registration.registerLocalMap(scene.global, scene.local, Pose2D{nan, 0.0, 0.0});
+  r = registration.registerLocalMap(pointsOnly(scene.global), scene.local, Pose2D{nan, 0.0, 0.0});
   EXPECT_FALSE(r.accepted);
   EXPECT_NE(r.reason.find("guess"), std::string::npos) << r.reason;
 
@@ -335,16 +347,110 @@ TEST(LocalMapRegistration, EmptyAndNonFiniteInputsAreRejected)
     local.insert(local.begin() + 7 * i, Eigen::Vector2d(nan, nan));
     global.push_back(Eigen::Vector2d(std::numeric_limits<double>::infinity(), 0.0));
   }
-  r = registration.registerLocalMap(global, local, offset(scene.truth, 0.1, -0.1, 3.0 * kDeg));
+  r = registration.registerLocalMap(pointsOnly(global), local, offset(scene.truth, 0.1, -0.1, 3.0 * kDeg));
   EXPECT_TRUE(r.accepted) << r.reason;
   EXPECT_TRUE(recovered(r, scene.truth));
+}
+
+/// A corridor along x, its walls' faces at y = 0 and y = 2, with a door from x = 4.0 to 4.9 in the upper
+/// (10 cm thick) wall, as far as it is seen from x_min_m to x_max_m: along the corridor only the door
+/// jambs' end faces constrain x.
+std::vector<Segment> corridorSegments(double x_min_m, double x_max_m)
+{
+  using V = Eigen::Vector2d;
+  std::vector<Segment> segments = {
+      {V(x_min_m, 0.0), V(x_max_m, 0.0)}, {V(x_min_m, 2.0), V(4.0, 2.0)}, {V(4.0, 2.0), V(4.0, 2.1)}};
+  if (x_max_m > 4.9)
+  {
+    segments.push_back({V(4.9, 2.1), V(4.9, 2.0)});
+    segments.push_back({V(4.9, 2.0), V(x_max_m, 2.0)});
+  }
+  return segments;
+}
+
+/// The global map knows the corridor up to x = 5.2; the local map, 3 m either side of the truth, sees
+/// 1.4 m of new walls beyond. Free space: the corridor up to 5.2 and the door opening with the room behind.
+struct CorridorScene
+{
+  Pose2D truth{3.6, 1.0, 0.05};
+  RegistrationReference reference;
+  Points local;
+
+  CorridorScene()
+  {
+    reference.points_map = sample(corridorSegments(-2.0, 5.2), 0.05, 0.002, 11);
+    local = toLocal(sample(corridorSegments(truth.x_m - 3.0, truth.x_m + 3.0), 0.02, 0.002, 12), truth);
+  }
+  static bool isFree(const Eigen::Vector2d& p)
+  {
+    return (p.y() > 0.05 && p.y() < 1.95 && p.x() < 5.2) ||
+           (p.x() > 4.05 && p.x() < 4.85 && p.y() > 1.9 && p.y() < 3.0);
+  }
+};
+
+TEST(LocalMapRegistration, CorridorSlideIsRefusedByFreeSpace)
+{
+  CorridorScene scene;
+  const Pose2D guess = offset(scene.truth, 0.03, 0.02, 1.0 * kDeg);
+  const LocalMapRegistration registration{LocalMapRegistrationConfig()};
+  // Point-to-point ICP slides back along the corridor, where more of the new walls match; without free space
+  // its pose also has the lower cost (more matched points), so the registration lands there.
+  const RegistrationResult blind = registration.registerLocalMap(scene.reference, scene.local, guess);
+  std::printf("corridor without free space: error x %+.3f m, correction %.3f m, reason: %s\n",
+              blind.pose_map.x_m - scene.truth.x_m, blind.correction_m, blind.reason.c_str());
+  EXPECT_GT(translationError(blind.pose_map, scene.truth), 0.2);
+  EXPECT_FALSE(blind.accepted);
+  // With it, the slid pose puts the jambs into the door opening seen free; the pose from the guess wins.
+  scene.reference.is_free = &CorridorScene::isFree;
+  const RegistrationResult r = registration.registerLocalMap(scene.reference, scene.local, guess);
+  std::printf("corridor with free space: error x %+.4f m y %+.4f m yaw %+.3f deg, eigenvalue %.4f\n",
+              r.pose_map.x_m - scene.truth.x_m, r.pose_map.y_m - scene.truth.y_m,
+              (r.pose_map.yaw_rad - scene.truth.yaw_rad) / kDeg, r.information_eigenvalues(0));
+  EXPECT_TRUE(r.accepted) << r.reason;
+  EXPECT_TRUE(recovered(r, scene.truth));
+}
+
+TEST(LocalMapRegistration, DoorJambsConstrainACorridor)
+{
+  CorridorScene scene;
+  scene.reference.is_free = &CorridorScene::isFree;
+  const Pose2D guess = offset(scene.truth, 0.03, 0.02, 1.0 * kDeg);
+  // Normals from the 8 nearest points whatever their spread: a jamb's end face borrows the line to the jamb
+  // across the door, its points constrain y instead of x, and the corridor looks featureless.
+  LocalMapRegistrationConfig unbounded;
+  unbounded.normal_radius_m = 100.0;
+  unbounded.max_line_ratio = 1.0;
+  const RegistrationResult borrowed =
+      LocalMapRegistration(unbounded).registerLocalMap(scene.reference, scene.local, guess);
+  const RegistrationResult r =
+      LocalMapRegistration(LocalMapRegistrationConfig()).registerLocalMap(scene.reference, scene.local, guess);
+  std::printf("door jambs: smallest eigenvalue %.4f (unbounded normals %.4f), error x %+.4f m\n",
+              r.information_eigenvalues(0), borrowed.information_eigenvalues(0), r.pose_map.x_m - scene.truth.x_m);
+  EXPECT_FALSE(borrowed.constrains_all_dof);
+  EXPECT_TRUE(r.accepted) << r.reason;
+  EXPECT_GT(std::abs(r.weakest_direction.x()), 0.9);  // still the weakest, yet constrained
+  EXPECT_TRUE(recovered(r, scene.truth));
+  // Normals given with the reference take precedence over the estimated ones: with the true normals even the
+  // unbounded estimate sees the jambs (an end face's normal is x; a point without one stays point-to-point).
+  scene.reference.normals_map.clear();
+  for (const Eigen::Vector2d& p : scene.reference.points_map)
+    scene.reference.normals_map.push_back(std::abs(p.y()) < 0.01 || std::abs(p.y() - 2.0) < 0.01 ?
+                                              Eigen::Vector2d(0.0, 1.0) :
+                                              Eigen::Vector2d(1.0, 0.0));
+  const RegistrationResult given =
+      LocalMapRegistration(unbounded).registerLocalMap(scene.reference, scene.local, guess);
+  EXPECT_TRUE(given.accepted) << given.reason;
+  EXPECT_TRUE(recovered(given, scene.truth));
 }
 
 TEST(LocalMapRegistration, InvalidConfigIsRefused)
 {
   EXPECT_TRUE(LocalMapRegistrationConfig().validate().empty());
-  std::vector<LocalMapRegistrationConfig> bad(13);
+  std::vector<LocalMapRegistrationConfig> bad(16);
   bad[12].unconstrained_sigma_m = 0.0;
+  bad[13].normal_radius_m = 0.0;
+  bad[14].max_line_ratio = 1.5;
+  bad[15].free_space_penalty = 0.5;
   bad[0].icp_max_iterations = 0;
   bad[1].icp_threshold_dist_end_m = 2.0;  // above the start
   bad[2].icp_threshold_dist_start_m = std::numeric_limits<double>::quiet_NaN();

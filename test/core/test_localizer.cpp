@@ -70,6 +70,14 @@ std::vector<MapFrame> localMap(const std::vector<Segment>& segments, const Pose2
   return {frame};
 }
 
+/// A reference of points only: no normals, no free space.
+RegistrationReference pointsOnly(const Points& points_map)
+{
+  RegistrationReference reference;
+  reference.points_map = points_map;
+  return reference;
+}
+
 LocalizerConfig defaultConfig()
 {
   return LocalizerConfig();
@@ -110,7 +118,8 @@ TEST(Localizer, NothingBeforeTheInitialPose)
   Localizer localizer(defaultConfig());
   Pose2D map_from_odom;
   EXPECT_FALSE(localizer.mapFromOdom(&map_from_odom));
-  const LocalizationResult r = localizer.localize(localMap(roomSegments(), Pose2D{2, 2, 0}, 5.0), Pose2D{}, {});
+  const LocalizationResult r =
+      localizer.localize(localMap(roomSegments(), Pose2D{2, 2, 0}, 5.0), Pose2D{}, RegistrationReference());
   EXPECT_FALSE(r.registration.accepted);
   EXPECT_NE(r.registration.reason.find("initial pose"), std::string::npos) << r.registration.reason;
   EXPECT_FALSE(localizer.mapFromOdom(&map_from_odom));
@@ -132,7 +141,8 @@ TEST(Localizer, FirstLocalMapOfAnEmptyGlobalMapIsABootstrap)
   const Pose2D map_base{2.0, 1.5, 0.2}, odom_base{0.3, 0.1, 0.05};
   const Eigen::Matrix3d covariance = Eigen::Vector3d(0.01, 0.02, 0.003).asDiagonal();
   localizer.setInitialPose(map_base, odom_base, covariance);
-  const LocalizationResult r = localizer.localize(localMap(roomSegments(), map_base, 5.0), odom_base, {});
+  const LocalizationResult r =
+      localizer.localize(localMap(roomSegments(), map_base, 5.0), odom_base, RegistrationReference());
   EXPECT_TRUE(r.registration.accepted) << r.registration.reason;
   EXPECT_TRUE(r.bootstrap);
   expectPoseNear(r.pose_map_base, map_base, 1e-9, 1e-9);
@@ -150,7 +160,7 @@ TEST(Localizer, FirstLocalMapOfAnEmptyGlobalMapIsABootstrap)
   for (int i = 0; i < 10; ++i)
     for (float z : {0.5f, 0.6f, 0.7f})  // a stripe's points, enough support per cell
       sparse[0].points_map.emplace_back(1.0f, 0.1f * static_cast<float>(i), z);
-  const LocalizationResult few = localizer.localize(sparse, odom_base, {});
+  const LocalizationResult few = localizer.localize(sparse, odom_base, RegistrationReference());
   EXPECT_FALSE(few.registration.accepted);
   EXPECT_NE(few.registration.reason.find("too few"), std::string::npos) << few.registration.reason;
 }
@@ -164,7 +174,7 @@ TEST(Localizer, EmptyLocalMapIsRejected)
   frames[1].points_map = {Eigen::Vector3f(1, 0, 0.0f), Eigen::Vector3f(1, 0.5f, 3.0f)};
   for (const std::vector<MapFrame>& local : {std::vector<MapFrame>{}, frames})
   {
-    const LocalizationResult r = localizer.localize(local, Pose2D{}, sample(roomSegments(), 0.05));
+    const LocalizationResult r = localizer.localize(local, Pose2D{}, pointsOnly(sample(roomSegments(), 0.05)));
     EXPECT_FALSE(r.registration.accepted);
     EXPECT_NE(r.registration.reason.find("empty local map"), std::string::npos) << r.registration.reason;
     EXPECT_EQ(r.local_points, 0u);
@@ -179,7 +189,7 @@ TEST(Localizer, AcceptedRegistrationCorrectsMapFromOdom)
   const Pose2D odom_base{2.0, 1.5, 0.3};
   const Pose2D guess = composePoses(Pose2D{1, 1, 0}, odom_base);
   const Pose2D truth{guess.x_m + 0.10, guess.y_m - 0.05, guess.yaw_rad + 3.0 * kDeg};
-  const LocalizationResult r = localizer.localize(localMap(roomSegments(), truth, 5.0), odom_base, global);
+  const LocalizationResult r = localizer.localize(localMap(roomSegments(), truth, 5.0), odom_base, pointsOnly(global));
   ASSERT_TRUE(r.registration.accepted) << r.registration.reason;
   EXPECT_FALSE(r.bootstrap);
   expectPoseNear(r.guess_map_base, guess, 1e-9, 1e-9);
@@ -194,7 +204,8 @@ TEST(Localizer, AcceptedRegistrationCorrectsMapFromOdom)
   expectPoseNear(map_from_odom, r.map_from_odom, 1e-12, 1e-12);
   expectPoseNear(composePoses(map_from_odom, odom_base), r.pose_map_base, 1e-9, 1e-9);
   // The next local map at the same odometry pose starts at the corrected guess.
-  const LocalizationResult again = localizer.localize(localMap(roomSegments(), truth, 5.0), odom_base, global);
+  const LocalizationResult again =
+      localizer.localize(localMap(roomSegments(), truth, 5.0), odom_base, pointsOnly(global));
   ASSERT_TRUE(again.registration.accepted) << again.registration.reason;
   expectPoseNear(again.guess_map_base, r.pose_map_base, 1e-9, 1e-9);
   EXPECT_LT(again.registration.correction_m, 0.005);
@@ -219,7 +230,7 @@ TEST(Localizer, RejectedRegistrationKeepsMapFromOdom)
   {
     Localizer localizer(defaultConfig());
     localizer.setInitialPose(Pose2D{1, 1, 0}, Pose2D{}, Eigen::Matrix3d::Zero());
-    const LocalizationResult r = localizer.localize(c.local, odom_base, global);
+    const LocalizationResult r = localizer.localize(c.local, odom_base, pointsOnly(global));
     std::printf("%s: %zu local points, reason: %s\n", c.name, r.local_points, r.registration.reason.c_str());
     EXPECT_FALSE(r.registration.accepted) << c.name;
     EXPECT_FALSE(r.registration.reason.empty()) << c.name;
@@ -245,7 +256,8 @@ TEST(Localizer, TimeGoingBackwardsResetsToTheInitialPose)
 
   double last = -1.0;
   EXPECT_FALSE(localizer.checkStamp(10.0, &last));
-  ASSERT_TRUE(localizer.localize(localMap(roomSegments(), truth, 5.0), odom_base, global).registration.accepted);
+  ASSERT_TRUE(
+      localizer.localize(localMap(roomSegments(), truth, 5.0), odom_base, pointsOnly(global)).registration.accepted);
   Pose2D map_from_odom;
   localizer.mapFromOdom(&map_from_odom);
   EXPECT_GT(std::hypot(map_from_odom.x_m - 1.0, map_from_odom.y_m - 1.0), 0.03);

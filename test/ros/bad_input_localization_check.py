@@ -213,8 +213,16 @@ class BadInputLocalizationTest(unittest.TestCase):
             self.assertIsNone(self.watch.report(stamp, 0.5), '%s: a report for a malformed local map' % what)
             self.assert_unchanged(before, what)
         self.assertIsNotNone(self.watch.log_with('bad local map', min_level=Log.ERROR, since=since))
-        # A map in the wrong frame is dropped; the previous one stays in use.
+        # A map in the wrong frame is dropped; the previous one stays in use. The reference seen from here is
+        # settled first: each accepted local map adds views to its cells (a cell is a reference point once two
+        # views saw it), and a wall on a cell border fills the cells either side as the registered pose varies
+        # by micrometres.
         points_before = self.report_for(self.room_seen_from()).map_points
+        for _ in range(6):
+            points_settled = self.report_for(self.room_seen_from()).map_points
+            if points_settled == points_before:
+                break
+            points_before = points_settled
         self.diagnostics.clear_diagnostics()
         self.map_pub.publish(make_grid([((0, 0), (8, 0))], frame='odom'))
         self.assertIsNotNone(self.diagnostics.diagnostic_naming('bad map', 5.0), 'no diagnostic naming the bad map')

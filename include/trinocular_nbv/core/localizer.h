@@ -25,7 +25,9 @@ struct LocalizerConfig
   LocalMapRegistrationConfig registration;  ///< ICP and acceptance thresholds
   double min_obstacle_height_m = 0.05;      ///< lowest z of a point used for registration [m]
   double max_obstacle_height_m = 2.0;       ///< highest z of a point used for registration [m]
-  double scan_cell_m = 0.05;                ///< edge of the cells that thin the 2D scan (obstaclePoints2D) [m]
+  /// edge of the cells that thin the 2D scan (obstaclePoints2D) [m]: finer than the map's 5 cm, so that a door
+  /// jamb's 10 cm end face, often the only feature along a corridor, has several points to match
+  double scan_cell_m = 0.02;
   /// least points of a scan cell that counts: a surface puts dozens of points into a cell, a wrong stereo
   /// match scatters single ones (about 1 % of the points, but up to 9 % of the cells)
   int min_cell_points = 3;
@@ -95,10 +97,10 @@ public:
    * @brief Localizes one local map.
    * @param[in] frames_local the local map's frames in the local frame (the base at capture)
    * @param[in] odom_base the base pose at capture in the odom frame
-   * @param[in] points_map obstacle points of the global map [m]; empty: bootstrap
+   * @param[in] reference the global map (see LocalMapRegistration::registerLocalMap()); no points: bootstrap
    */
   LocalizationResult localize(const std::vector<MapFrame>& frames_local, const Pose2D& odom_base,
-                              const std::vector<Eigen::Vector2d>& points_map);
+                              const RegistrationReference& reference);
 
   const LocalizerConfig& config() const { return config_; }
 
