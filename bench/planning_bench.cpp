@@ -1,10 +1,12 @@
 // Cost of the next-view planner's steps against the map size and the number of candidates, one thread:
 // the sensor data prediction (ALGORITHM.md section 4, step 3), preparing the grid once per decision, then A_k
 // for every candidate; and the whole decision on given candidates (NextViewPlanner::evaluate: positioning with
-// its distance fields and Dijkstra, prediction, D_k, the fuzzy decision), with the share of each.
+// its validity and Dijkstra, prediction, D_k, the fuzzy decision), with the share of each; and positioning's
+// own parts: GridNavigator's preparation (setMap + setRobot) and the positioning checks of 1000 candidates.
 //
 //   planning_bench                          # all benchmarks, then a summary per stage with ratios to its first case
 //   planning_bench --benchmark_filter=Gain
+//   planning_bench --benchmark_filter='Navigation|Positioning'
 //
 // The maps are rasterized directly as planning grids (0.05 m cells): a square of 5 m rooms (10, 40 or 100 m a side:
 // 200^2, 800^2, 2000^2 cells) with 0.1 m walls, a 1 m door at a random place in every inner wall and two boxes per
@@ -35,6 +37,7 @@
 
 #include <unistd.h>
 
+#include "trinocular_nbv/core/grid_navigation.h"
 #include "trinocular_nbv/core/next_view_planner.h"
 #include "trinocular_nbv/core/planning_grid.h"
 #include "trinocular_nbv/core/view_predictor.h"
@@ -275,6 +278,74 @@ void BM_Decision(benchmark::State& state)
       std::count_if(plan.candidates.begin(), plan.candidates.end(), [](const CandidateView& c) { return !c.rejected; }));
 }
 
+// Args: map_m. Positioning's per-decision preparation: setMap (validity) and setRobot (Dijkstra from the first
+// candidate, as in BM_Decision), on a fresh navigator as NextViewPlanner::evaluate does.
+void BM_Navigation(benchmark::State& state)
+{
+  const Scene& s = scene(static_cast<int>(state.range(0)), kExplored, kCandidateCounts[2]);
+  const Eigen::Vector2d robot(s.candidates.front().x_m, s.candidates.front().y_m);
+  for (auto _ : state)
+  {
+    GridNavigator navigator;
+    navigator.setMap(s.grid);
+    benchmark::DoNotOptimize(navigator.setRobot(robot));
+  }
+  GridNavigator navigator;
+  navigator.setMap(s.grid);
+  navigator.setRobot(robot);
+  std::size_t valid = 0, reachable = 0;
+  for (int iy = 0; iy < s.grid.height; ++iy)
+    for (int ix = 0; ix < s.grid.width; ++ix)
+    {
+      valid += navigator.validCell(ix, iy);
+      reachable += std::isfinite(navigator.gridPathLengthM(ix, iy));
+    }
+  state.counters["grid_cells"] = static_cast<double>(s.grid.values.size());
+  state.counters["valid_cells"] = static_cast<double>(valid);
+  state.counters["reachable_cells"] = static_cast<double>(reachable);
+}
+
+// Args: map_m. The positioning checks of 1000 candidates right after setRobot (BM_Navigation's, untimed): they
+// share what they learn of the robot's paths, so a navigator reused across iterations would time less.
+void BM_Positioning(benchmark::State& state)
+{
+  const Scene& s = scene(static_cast<int>(state.range(0)), kExplored, kCandidateCounts[2]);
+  const Eigen::Vector2d robot(s.candidates.front().x_m, s.candidates.front().y_m);
+  GridNavigator navigator;
+  navigator.setMap(s.grid);
+  double total_length_m = 0.0;
+  int accepted = 0;
+  for (auto _ : state)
+  {
+    state.PauseTiming();
+    navigator.setRobot(robot);
+    state.ResumeTiming();
+    total_length_m = 0.0;
+    accepted = 0;
+    for (const Pose2D& p : s.candidates)
+    {
+      const Positioning positioning = navigator.checkPositioning(p);
+      if (positioning.accepted)
+      {
+        ++accepted;
+        total_length_m += positioning.path_length_m;
+      }
+    }
+    benchmark::DoNotOptimize(total_length_m);
+  }
+  state.counters["candidates"] = static_cast<double>(s.candidates.size());
+  state.counters["accepted"] = accepted;
+  state.counters["mean_path_m"] = accepted > 0 ? total_length_m / accepted : 0.0;
+}
+
+void navigationCases(benchmark::internal::Benchmark* b)
+{
+  b->ArgNames({"map_m"});
+  for (int size : kMapSizesM)
+    b->Args({size});
+  b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.3);
+}
+
 void decisionCases(benchmark::internal::Benchmark* b)
 {
   b->ArgNames({"map_m", "candidates"});
@@ -309,6 +380,8 @@ void prepareCases(benchmark::internal::Benchmark* b)
 
 BENCHMARK(BM_Prepare)->Apply(prepareCases);
 BENCHMARK(BM_Gain)->Apply(gainCases);
+BENCHMARK(BM_Navigation)->Apply(navigationCases);
+BENCHMARK(BM_Positioning)->Apply(navigationCases);
 BENCHMARK(BM_Decision)->Apply(decisionCases);
 
 /// The console output, plus the real time and counters of every run for the summary.
@@ -364,6 +437,10 @@ public:
                 perCandidate(40, kFresh, 1000, 1), perCandidate(40, kUnknown, 1000, 1),
                 perCandidate(40, kExplored, 1000, 2));
 
+    printStage("Positioning: setMap + setRobot (once per decision)", "BM_Navigation",
+               {"grid_cells", "valid_cells", "reachable_cells"});
+    printStage("Positioning: checkPositioning of 1000 candidates", "BM_Positioning",
+               {"candidates", "accepted", "mean_path_m"});
     printStage("Whole decision on given candidates (positioning, prediction, decision)", "BM_Decision",
                {"positioning_ms", "prediction_ms", "reachable"});
     std::printf("\nDecision [ms, CPU] by map size and candidate count:\n  %-10s", "map");

@@ -1,11 +1,15 @@
 #include "trinocular_nbv/core/grid_navigation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <queue>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -594,6 +598,297 @@ TEST(GridNavigator, FootprintMayOverhangUnseenWhenAllowed)
   g.values[g.index(20, 30)] = kOccupied;
   EXPECT_FALSE(navigatorOn(g, overhang).validAt(1.0 + 0.3, 1.525));
   EXPECT_TRUE(navigatorOn(g, overhang).validAt(1.0 + 0.35, 1.525));
+}
+
+
+/// A room with random boxes (occupied, some of them 70) and unseen patches, one per cells_per_box cells.
+PlanningGrid clutteredRoom(int width, int height, double resolution_m, std::mt19937* rng, int cells_per_box = 300)
+{
+  PlanningGrid g = room(width, height);
+  g.resolution_m = resolution_m;
+  g.origin_x_m = -0.37;
+  g.origin_y_m = 1.21;
+  std::uniform_int_distribution<int> x(0, width - 1), y(0, height - 1), size(2, std::max(3, width / 7));
+  for (int k = 0; k < width * height / cells_per_box + 4; ++k)
+  {
+    const int ix = x(*rng), iy = y(*rng);
+    fillCells(&g, ix, iy, ix + size(*rng), iy + size(*rng), k % 3 == 0 ? kUnseen : (k % 4 == 0 ? 70 : kOccupied));
+  }
+  return g;
+}
+
+/// Validity by its definition, over every cell of the disc.
+bool validByDefinition(const PlanningGrid& g, const GridNavigatorConfig& c, int ix, int iy)
+{
+  const double r2 = std::pow(c.robot_radius_m / g.resolution_m, 2) * (1.0 + 1e-9);
+  const double rc2 = std::pow((c.robot_radius_m + c.clearance_m) / g.resolution_m, 2) * (1.0 + 1e-9);
+  const int reach = static_cast<int>(std::sqrt(rc2)) + 1;
+  if (!g.empty(ix, iy))
+    return false;
+  for (int dy = -reach; dy <= reach; ++dy)
+    for (int dx = -reach; dx <= reach; ++dx)
+    {
+      const double d2 = dx * dx + dy * dy;
+      if ((d2 <= rc2 && g.occupied(ix + dx, iy + dy)) ||
+          (c.unseen_is_obstacle && d2 <= r2 && !g.empty(ix + dx, iy + dy)))
+        return false;
+    }
+  return true;
+}
+
+/// The plain searches over the valid cells from a valid start: a priority queue of (length, index), a cell's
+/// parent the first to relax it, then the greedy string pulling with an exact cell walk.
+struct ReferenceSearch
+{
+  const GridNavigator& nav;
+  std::vector<double> cost;
+  std::vector<int> parent;
+
+  ReferenceSearch(const GridNavigator& navigator, int sx, int sy) : nav(navigator)
+  {
+    const PlanningGrid& g = nav.grid();
+    cost.assign(g.values.size(), std::numeric_limits<double>::infinity());
+    parent.assign(g.values.size(), -1);
+    std::vector<bool> closed(g.values.size(), false);
+    using Entry = std::pair<double, int>;
+    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+    const int start = static_cast<int>(g.index(sx, sy));
+    cost[start] = 0.0;
+    open.emplace(0.0, start);
+    while (!open.empty())
+    {
+      const int i = open.top().second;
+      open.pop();
+      if (closed[i])
+        continue;
+      closed[i] = true;
+      const int ix = i % g.width, iy = i / g.width;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+        {
+          const bool diagonal = dx != 0 && dy != 0;
+          if ((dx == 0 && dy == 0) || !nav.validCell(ix + dx, iy + dy) ||
+              (diagonal && (!nav.validCell(ix + dx, iy) || !nav.validCell(ix, iy + dy))))
+            continue;
+          const int j = static_cast<int>(g.index(ix + dx, iy + dy));
+          const double c = cost[i] + (diagonal ? std::sqrt(2.0) * g.resolution_m : g.resolution_m);
+          if (c < cost[j])
+          {
+            cost[j] = c;
+            parent[j] = i;
+            open.emplace(c, j);
+          }
+        }
+    }
+  }
+
+  /// Every cell a segment touches is valid (both side cells at an exact corner), by rational crossings.
+  bool clear(const Eigen::Vector2d& a_m, const Eigen::Vector2d& b_m) const
+  {
+    const PlanningGrid& g = nav.grid();
+    const double ax = (a_m.x() - g.origin_x_m) / g.resolution_m, ay = (a_m.y() - g.origin_y_m) / g.resolution_m;
+    const double bx = (b_m.x() - g.origin_x_m) / g.resolution_m, by = (b_m.y() - g.origin_y_m) / g.resolution_m;
+    int ix = static_cast<int>(std::floor(ax)), iy = static_cast<int>(std::floor(ay));
+    const int jx = static_cast<int>(std::floor(bx)), jy = static_cast<int>(std::floor(by));
+    const double dx = bx - ax, dy = by - ay;
+    const int sx = dx > 0.0 ? 1 : -1, sy = dy > 0.0 ? 1 : -1;
+    const double inf = std::numeric_limits<double>::infinity();
+    const double step_tx = dx != 0.0 ? 1.0 / std::abs(dx) : inf, step_ty = dy != 0.0 ? 1.0 / std::abs(dy) : inf;
+    double tx = dx > 0.0 ? (ix + 1 - ax) * step_tx : dx < 0.0 ? (ax - ix) * step_tx : inf;
+    double ty = dy > 0.0 ? (iy + 1 - ay) * step_ty : dy < 0.0 ? (ay - iy) * step_ty : inf;
+    if (!nav.validCell(ix, iy))
+      return false;
+    for (int moves = std::abs(jx - ix) + std::abs(jy - iy); (ix != jx || iy != jy) && moves > 0;)
+    {
+      if (std::abs(tx - ty) < 1e-9)
+      {
+        if (!nav.validCell(ix + sx, iy) || !nav.validCell(ix, iy + sy))
+          return false;
+        ix += sx;
+        iy += sy;
+        tx += step_tx;
+        ty += step_ty;
+        moves -= 2;
+      }
+      else if (tx < ty)
+      {
+        ix += sx;
+        tx += step_tx;
+        --moves;
+      }
+      else
+      {
+        iy += sy;
+        ty += step_ty;
+        --moves;
+      }
+      if (!nav.validCell(ix, iy))
+        return false;
+    }
+    return true;
+  }
+
+  double pathLength(const Eigen::Vector2d& start_m, int goal, const Eigen::Vector2d& goal_m) const
+  {
+    const PlanningGrid& g = nav.grid();
+    std::vector<Eigen::Vector2d> points{ goal_m };
+    for (int i = parent[goal]; i >= 0 && parent[i] >= 0; i = parent[i])
+      points.emplace_back(g.centreX(i % g.width), g.centreY(i / g.width));
+    points.push_back(start_m);
+    std::reverse(points.begin(), points.end());
+    std::vector<Eigen::Vector2d> kept{ points.front() };
+    for (std::size_t k = 1; k + 1 < points.size(); ++k)
+      if (!clear(kept.back(), points[k + 1]))
+        kept.push_back(points[k]);
+    kept.push_back(points.back());
+    return polylineLength(kept);
+  }
+};
+
+// The bounded validity, the bucketed Dijkstra pass, the derived path tree and the shared, box-proven string
+// pulling give exactly (to the bit) what the plain definitions and searches give, in any query order.
+TEST(GridNavigator, OptimisedSearchesEqualPlainReference)
+{
+  struct Case
+  {
+    int width, height;
+    double resolution_m;
+    bool unseen_is_obstacle;
+    double robot_radius_m, clearance_m;
+    int cells_per_box;
+  };
+  const std::vector<Case> cases = {
+      {90, 70, 0.05, true, 0.25, 0.05, 300},    {120, 50, 0.05, false, 0.25, 0.05, 300},
+      {150, 130, 0.02, true, 0.25, 0.05, 300},  {60, 45, 0.1, true, 0.25, 0.05, 300},
+      {70, 90, 0.05, true, 0.2, 0.0, 300},
+      {180, 150, 0.004, true, 0.13, 0.0, 4000},  // a disc over 32 cells: validity from the full distance transforms
+  };
+  std::mt19937 rng(3);
+  int compared = 0;
+  for (const Case& c : cases)
+  {
+    const PlanningGrid g = clutteredRoom(c.width, c.height, c.resolution_m, &rng, c.cells_per_box);
+    GridNavigatorConfig config;
+    config.unseen_is_obstacle = c.unseen_is_obstacle;
+    config.robot_radius_m = c.robot_radius_m;
+    config.clearance_m = c.clearance_m;
+    config.start_escape_radius_m = c.robot_radius_m;
+    const GridNavigator nav = navigatorOn(g, config);
+    std::vector<std::pair<int, int>> valid;
+    for (int iy = 0; iy < g.height; ++iy)
+      for (int ix = 0; ix < g.width; ++ix)
+      {
+        ASSERT_EQ(nav.validCell(ix, iy), validByDefinition(g, config, ix, iy)) << c.width << "x" << c.height;
+        if (nav.validCell(ix, iy))
+          valid.emplace_back(ix, iy);
+      }
+    ASSERT_GT(valid.size(), 50u) << c.width << "x" << c.height;
+    std::uniform_int_distribution<std::size_t> pick(0, valid.size() - 1);
+    std::uniform_real_distribution<double> within(0.0, 1.0);
+    for (int s = 0; s < 2; ++s)
+    {
+      const auto [sx, sy] = valid[pick(rng)];
+      const Eigen::Vector2d start((sx + within(rng)) * g.resolution_m + g.origin_x_m,
+                                  (sy + within(rng)) * g.resolution_m + g.origin_y_m);
+      GridNavigator forwards = nav, backwards = nav;
+      ASSERT_TRUE(forwards.setRobot(start));
+      ASSERT_TRUE(backwards.setRobot(start));
+      const ReferenceSearch reference(nav, sx, sy);
+      for (int iy = 0; iy < g.height; ++iy)
+        for (int ix = 0; ix < g.width; ++ix)
+          ASSERT_EQ(forwards.gridPathLengthM(ix, iy), reference.cost[g.index(ix, iy)]) << ix << "," << iy;
+
+      std::vector<std::pair<int, Eigen::Vector2d>> goals;
+      for (int q = 0; q < 60; ++q)
+      {
+        const auto [gx, gy] = valid[pick(rng)];
+        goals.emplace_back(static_cast<int>(g.index(gx, gy)),
+                           Eigen::Vector2d((gx + within(rng)) * g.resolution_m + g.origin_x_m,
+                                           (gy + within(rng)) * g.resolution_m + g.origin_y_m));
+      }
+      std::vector<double> lengths_forwards, lengths_backwards(goals.size());
+      for (const auto& goal : goals)
+        lengths_forwards.push_back(forwards.checkPositioning(pose(goal.second.x(), goal.second.y())).path_length_m);
+      for (std::size_t q = goals.size(); q-- > 0;)
+        lengths_backwards[q] = backwards.checkPositioning(pose(goals[q].second.x(), goals[q].second.y())).path_length_m;
+      for (std::size_t q = 0; q < goals.size(); ++q)
+      {
+        const auto& [goal, goal_m] = goals[q];
+        const double want = std::isfinite(reference.cost[goal]) ? reference.pathLength(start, goal, goal_m)
+                                                                 : std::numeric_limits<double>::infinity();
+        EXPECT_EQ(lengths_forwards[q], want) << c.width << "x" << c.height << " goal " << q;
+        EXPECT_EQ(lengths_backwards[q], want) << c.width << "x" << c.height << " goal " << q;
+        compared += std::isfinite(want);
+      }
+    }
+  }
+  EXPECT_GT(compared, 400);
+
+  // Behind a wall cell on the robot's diagonal, the cells on that diagonal are reached around either side at the
+  // same length, to the bit: the tree takes the side a priority queue settles first, which a goal off the
+  // diagonal tells apart.
+  PlanningGrid g = room(90, 90);
+  g.values[g.index(35, 35)] = kOccupied;
+  GridNavigator nav = navigatorOn(g);
+  ASSERT_TRUE(nav.setRobot(Eigen::Vector2d(g.centreX(20), g.centreY(20))));
+  const ReferenceSearch reference(nav, 20, 20);
+  int sides = 0;
+  for (int k = 42; k < 60; ++k)
+    for (const Eigen::Vector2d& offset : { Eigen::Vector2d(0.9, 0.2), Eigen::Vector2d(0.2, 0.9) })
+    {
+      const Eigen::Vector2d goal_m((k + offset.x()) * kRes, (k + offset.y()) * kRes);
+      const double want = reference.pathLength(Eigen::Vector2d(g.centreX(20), g.centreY(20)),
+                                               static_cast<int>(g.index(k, k)), goal_m);
+      EXPECT_EQ(nav.checkPositioning(pose(goal_m.x(), goal_m.y())).path_length_m, want) << k;
+      sides += want > (goal_m - Eigen::Vector2d(g.centreX(20), g.centreY(20))).norm() + 1e-6;
+    }
+  EXPECT_GT(sides, 10);  // the wall's clearance bends those paths
+}
+
+// Positioning from several threads at once (it fills a shared memory of the robot's paths) gives what one
+// thread gives.
+TEST(GridNavigator, ConcurrentPositioningAgrees)
+{
+  std::mt19937 rng(5);
+  const PlanningGrid g = clutteredRoom(160, 140, kRes, &rng, 1000);
+  GridNavigator nav = navigatorOn(g), alone = navigatorOn(g);
+  // The robot in the middle of the largest open part: the valid cell farthest from any non-empty one.
+  int rx = 0, ry = 0;
+  for (int iy = 0; iy < g.height; ++iy)
+    for (int ix = 0; ix < g.width; ++ix)
+      if (nav.distanceToNonEmptyM(ix, iy) > nav.distanceToNonEmptyM(rx, ry))
+      {
+        rx = ix;
+        ry = iy;
+      }
+  const Eigen::Vector2d robot(g.centreX(rx), g.centreY(ry));
+  ASSERT_TRUE(nav.setRobot(robot));
+  ASSERT_TRUE(alone.setRobot(robot));
+  std::vector<Pose2D> candidates;
+  std::uniform_real_distribution<double> x(g.origin_x_m, g.origin_x_m + 8.0), y(g.origin_y_m, g.origin_y_m + 7.0);
+  for (int k = 0; k < 400; ++k)
+    candidates.push_back(pose(x(rng), y(rng), 0.3 * k));
+  std::vector<double> want;
+  for (const Pose2D& p : candidates)
+    want.push_back(alone.checkPositioning(p).path_length_m);
+  ASSERT_GT(std::count_if(want.begin(), want.end(), [](double l) { return std::isfinite(l); }), 100);
+
+  std::vector<std::vector<double>> got(4, std::vector<double>(candidates.size()));
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back(
+        [&, t]
+        {
+          for (std::size_t k = 0; k < candidates.size(); ++k)
+          {
+            const std::size_t q = (k * 7 + 101 * t) % candidates.size();
+            got[t][q] = nav.checkPositioning(candidates[q]).path_length_m;
+          }
+        });
+  for (std::thread& thread : threads)
+    thread.join();
+  for (int t = 0; t < 4; ++t)
+    EXPECT_EQ(got[t], want) << "thread " << t;
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -48,14 +50,22 @@ struct Positioning
 /**
  * @brief Where a round robot can stand and how it gets there, on a PlanningGrid.
  *
- * Valid cells. Distances are between cell centres and exact (squared Euclidean distance transform,
- * Felzenszwalb & Huttenlocher: integer cell units, no approximation). A cell is valid when every cell whose
- * centre lies within robot_radius_m of its centre is known-empty (cells outside the grid count as unseen)
- * and the nearest occupied cell is farther than robot_radius_m + clearance_m. A round footprint does not
- * depend on heading, so validity is per cell.
+ * Valid cells. Distances are between cell centres and exact (integer cell units, no approximation). A cell
+ * is valid when every cell whose centre lies within robot_radius_m of its centre is known-empty (cells
+ * outside the grid count as unseen) and the nearest occupied cell is farther than robot_radius_m +
+ * clearance_m. A round footprint does not depend on heading, so validity is per cell. Only the bounding box
+ * of the known-empty cells can hold valid cells, so setMap() works there alone: per column the distance to
+ * the nearest feature capped just beyond the radius, then per row a test of the disc's columns. The full
+ * distance fields (squared Euclidean distance transform, Felzenszwalb & Huttenlocher) are computed on the
+ * first distanceToNonEmptyM() or distanceToOccupiedM() call, or by setMap() when robot_radius_m +
+ * clearance_m spans more than 32 cells.
  *
  * Searches run over the 8-connected valid cells with octile costs (a cell edge straight, sqrt(2) edges
- * diagonally) and no corner cutting (a diagonal step needs both cells beside it traversable).
+ * diagonally) and no corner cutting (a diagonal step needs both cells beside it traversable). setRobot()'s
+ * Dijkstra pass uses buckets of half a cell edge (Dial), which settles cells in an order that cannot change
+ * their lengths: the same, to the bit, as a priority queue; its path tree, ties broken by (length, cell index)
+ * as a priority queue settles them, follows from the lengths. Only the bounding box of the traversable cells
+ * is searched.
  *
  * Start rule. Right after a scan the robot's own footprint is partly unseen (the sensor does not see the
  * floor under the base), and odometry may put it near a wall, so its start cell is often not valid. When it
@@ -70,11 +80,18 @@ struct Positioning
  * Paths are cell paths turned into polylines (start position, cell centres, goal position) and simplified
  * by greedy line of sight: a segment is kept only if every cell it touches (both cells where it passes
  * exactly through a corner) is traversable, so the simplified path never crosses a non-traversable cell.
+ * A segment is first proven clear from boxes of traversable cells around it (a summed-area table), and
+ * walked cell by cell only when that fails. What the simplification keeps up to a cell depends on the path
+ * up to it alone, so checkPositioning() remembers it for the cells of the robot's path tree: the paths to
+ * many candidates share their beginnings.
  *
- * Use: setMap() once per map (distance transforms, validity), setRobot() once per robot pose (one Dijkstra
- * pass to every cell), then any number of checkPositioning() and planPath() queries.
+ * Use: setMap() once per map (validity), setRobot() once per robot pose (one Dijkstra pass to every cell
+ * reachable), then any number of checkPositioning() and planPath() queries; a planPath() from the robot's
+ * position reuses setRobot()'s cells.
  *
- * Thread-compatible: const methods may run concurrently; setMap() and setRobot() need exclusive access.
+ * Thread-compatible: const methods may run concurrently (checkPositioning() fills its memory of the paths
+ * under a lock); setMap() and setRobot() need exclusive access. Copies share that memory and the distance
+ * fields, which depend on the map and the robot position alone.
  */
 class GridNavigator
 {
@@ -83,7 +100,7 @@ public:
   explicit GridNavigator(const GridNavigatorConfig& config = GridNavigatorConfig());
 
   /**
-   * @brief Takes a new map: computes both distance fields and the valid cells; forgets the robot.
+   * @brief Takes a new map: computes the valid cells; forgets the robot.
    * @param[in] grid the map (copied)
    * @throws std::invalid_argument when values.size() != width * height, a side is negative or above 32767
    * cells, or the resolution is not positive and finite
@@ -102,7 +119,8 @@ public:
   /// @brief True when the cell containing (x, y) is valid [m, map frame].
   bool validAt(double x_m, double y_m) const;
   /// @brief Distance from the centre of cell (ix, iy) inside the grid to the nearest non-empty cell centre
-  /// (occupied, unseen or outside the grid) [m]; 0 for a non-empty cell.
+  /// (occupied, unseen or outside the grid) [m]; 0 for a non-empty cell. The first call on a map computes
+  /// both distance fields over the whole grid.
   double distanceToNonEmptyM(int ix, int iy) const;
   /// @brief Distance from the centre of cell (ix, iy) inside the grid to the nearest occupied cell centre
   /// [m]; infinite when the map has no occupied cell.
@@ -139,6 +157,18 @@ public:
   const PlanningGrid& grid() const { return grid_; }
 
 private:
+  /// A rectangle of cells, stored row-major; empty when width or height is 0.
+  struct CellWindow
+  {
+    int x0 = 0;  ///< lower-left cell
+    int y0 = 0;
+    int width = 0;   ///< [cells]
+    int height = 0;  ///< [cells]
+
+    bool contains(int ix, int iy) const { return ix >= x0 && iy >= y0 && ix < x0 + width && iy < y0 + height; }
+    std::size_t index(int ix, int iy) const { return static_cast<std::size_t>(iy - y0) * width + (ix - x0); }
+  };
+
   /// The cells the start rule adds for searches from one start, in a window around it.
   struct StartZone
   {
@@ -151,28 +181,73 @@ private:
     std::vector<uint8_t> cells;  ///< kTraversable / kStandable flags, row-major over the window
   };
 
+  /// What the searches from one start may use: the valid cells with its start zone merged in, over a window
+  /// with a border of non-traversable cells around every traversable one (neighbours need no bounds check).
+  struct SearchSpace
+  {
+    StartZone zone;
+    CellWindow window;           ///< may reach one cell beyond the grid
+    std::vector<uint8_t> cells;  ///< kTraversable / kStandable flags
+    /// Summed-area table of the non-traversable cells modulo 2^16, (width + 1) x (height + 1)
+    std::vector<uint16_t> blocked_sum;
+    int32_t start = -1;  ///< window index of the start cell; -1 when it lies outside the grid
+  };
+
+  /// Exact squared distances in cells^2 (kFar: no such cell), computed at most once per map.
+  struct DistanceFields
+  {
+    std::once_flag computed;
+    std::vector<int32_t> d2_non_empty;  ///< to the nearest non-empty cell
+    std::vector<int32_t> d2_occupied;   ///< to the nearest occupied cell
+  };
+
+  /// For the cells on the robot's paths, the last point the greedy string pulling of tracePath() keeps before
+  /// the cell: it depends on the path up to the cell only, so the paths to all candidates share it. Filled in as
+  /// checkPositioning() meets new cells, under the lock.
+  struct PathMemo
+  {
+    std::mutex mutex;
+    std::vector<uint64_t> known;        ///< bit set where anchor is filled in, over robot_space_.window
+    std::unique_ptr<int32_t[]> anchor;  ///< the point kept last: a window index, -1 for the robot's position
+  };
+
+  const DistanceFields& distanceFields() const;
+  /// No occupied cell centre within robot_radius_m + clearance_m of the centre of cell (ix, iy).
+  bool clearOfOccupied(int ix, int iy) const;
   StartZone makeStartZone(const Eigen::Vector2d& position_m) const;
-  uint8_t zoneFlags(int ix, int iy, const StartZone& zone) const;
-  bool traversable(int ix, int iy, const StartZone& zone) const;
+  void makeSearchSpace(const Eigen::Vector2d& start_m, SearchSpace* space) const;
   /// A valid position for searches from this start: valid, or valid thanks to the start footprint.
-  bool standable(int ix, int iy, const StartZone& zone) const;
-  /// Dijkstra from the zone's start when goal_index < 0, else A* stopping at goal_index.
-  void search(const StartZone& zone, int goal_index, std::vector<double>* cost_m, std::vector<int32_t>* parent) const;
-  /// True when every cell the segment touches is traversable.
-  bool segmentClear(const Eigen::Vector2d& a_m, const Eigen::Vector2d& b_m, const StartZone& zone) const;
-  /// The simplified polyline from the zone's start to goal_m along the parent chain of goal_index.
-  double tracePath(const StartZone& zone, const std::vector<int32_t>& parent, int goal_index,
-                   const Eigen::Vector2d& goal_m, std::vector<Eigen::Vector2d>* waypoints_m) const;
+  bool standable(int ix, int iy, const SearchSpace& space) const;
+  /// Octile path length from the start to every cell of the space [m]; infinite where unreachable.
+  static void dijkstra(double resolution_m, const SearchSpace& space, std::vector<double>* cost_m);
+  /// A* from the space's start to goal (window indices), stopping there.
+  static void aStar(double resolution_m, const SearchSpace& space, int32_t goal, std::vector<double>* cost_m,
+                    std::vector<int32_t>* parent);
+  /// The previous cell on the robot's shortest path to cell i (window indices); -1 at the start.
+  int32_t robotParent(int32_t i) const;
+  /// True when every cell the segment touches is traversable (the exact cell walk).
+  bool segmentClear(const Eigen::Vector2d& a_m, const Eigen::Vector2d& b_m, const SearchSpace& space) const;
+  /// segmentClear(), first trying to prove it from traversable boxes around parts of the segment.
+  bool segmentClearFast(const Eigen::Vector2d& a_m, const Eigen::Vector2d& b_m, const SearchSpace& space) const;
+  /// tracePath()'s length along the robot's path to goal (a window index), without the polyline.
+  double robotPathLength(int32_t goal, const Eigen::Vector2d& goal_m) const;
+  /// The simplified polyline from the start along cells (window indices, goal side first) to goal_m.
+  double tracePath(const SearchSpace& space, const std::vector<int32_t>& cells, const Eigen::Vector2d& goal_m,
+                   std::vector<Eigen::Vector2d>* waypoints_m) const;
 
   GridNavigatorConfig config_;
   PlanningGrid grid_;
-  std::vector<int32_t> d2_non_empty_;  ///< squared distance to the nearest non-empty cell [cells^2]
-  std::vector<int32_t> d2_occupied_;   ///< squared distance to the nearest occupied cell [cells^2]
-  std::vector<uint8_t> valid_;         ///< 1 for a valid robot position
+  CellWindow flag_window_;      ///< bounding box of the known-empty cells: no cell outside it is valid
+  std::vector<uint8_t> flags_;  ///< kValid / kClearOfOccupied over flag_window_
+  CellWindow valid_box_;        ///< bounding box of the valid cells
+  /// The disc of robot_radius_m + clearance_m: per |dx| = 0, 1, ... the largest |dy| within it [cells]; empty
+  /// when it spans more than 32 cells (the distance fields decide then)
+  std::vector<int> clearance_half_heights_;
+  std::shared_ptr<DistanceFields> fields_;  ///< of grid_, shared by copies (it only ever holds this map's fields)
   bool has_robot_ = false;
-  StartZone robot_zone_;
-  std::vector<double> robot_cost_m_;   ///< octile path length from the robot [m]
-  std::vector<int32_t> robot_parent_;  ///< previous cell on that path, -1 at the start and when unreachable
+  SearchSpace robot_space_;
+  std::vector<double> robot_cost_m_;       ///< octile path length from the robot over robot_space_.window [m]
+  std::shared_ptr<PathMemo> robot_paths_;  ///< of the robot's paths, shared by copies like fields_
 };
 
 }  // namespace trinocular_nbv
