@@ -26,10 +26,9 @@
 #include <utility>
 #include <vector>
 
-#include <unistd.h>
-
 #include <Eigen/Geometry>
 
+#include "recording_reporter.h"
 #include "trinocular_nbv/core/local_map.h"
 #include "trinocular_nbv/core/local_map_registration.h"
 #include "trinocular_nbv/core/occupancy_mapper.h"
@@ -402,46 +401,22 @@ BENCHMARK(BM_VoxelInsert)->Apply(insertCases);
 BENCHMARK(BM_OccupancyValues)->Apply(gridCases);
 BENCHMARK(BM_OcclusionBoundary)->Apply(gridCases);
 
-/// The console output, plus the real time and counters of every run for the summary.
-class SummaryReporter : public benchmark::ConsoleReporter
+/// The console output, then a summary of every stage.
+class SummaryReporter : public RecordingReporter
 {
 public:
-  SummaryReporter()
-    : ConsoleReporter(isatty(fileno(stdout)) ? benchmark::ConsoleReporter::OO_Defaults
-                                             : benchmark::ConsoleReporter::OO_Tabular)
-  {
-  }
-
-  void ReportRuns(const std::vector<Run>& runs) override
-  {
-    for (const Run& run : runs)
-    {
-      if (run.run_type == Run::RT_Iteration && !run.error_occurred)
-      {
-        Row row;
-        row.args = run.run_name.args;
-        row.ms = 1e3 * run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
-        row.cpu_ms = 1e3 * run.GetAdjustedCPUTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
-        for (const auto& counter : run.counters)
-          row.counters[counter.first] = counter.second.value;
-        rows_[run.run_name.function_name].push_back(row);
-      }
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-
   /// Per stage: ms per call (real time), the ratio to the stage's first (smallest) case, and the counts; then one
   /// mapping step at 40 m with a one-sweep local map.
   void printSummary() const
   {
     printStage("ICP per local map (guess off by 5 cm, 3 cm, 1 deg)", "BM_Icp",
-               {"points_2d", "global_points", "accepted", "icp_iterations", "error_mm"});
+               {"points_2d", "global_points", "accepted", "icp_iterations", "error_mm"}, false);
     printStage("Occupancy grid insertion per local map (one 9-view sweep)", "BM_GridInsert",
-               {"points_3d", "frames", "grid_cells"});
+               {"points_3d", "frames", "grid_cells"}, false);
     printStage("Voxel (OctoMap) insertion per local map (the same sweep)", "BM_VoxelInsert",
-               {"points_3d", "frames", "occupied_voxels"});
-    printStage("Grid publication: toOccupancyValues", "BM_OccupancyValues", {"grid_cells"});
-    printStage("Grid publication: occlusionBoundary", "BM_OcclusionBoundary", {"grid_cells", "boundary_cells"});
+               {"points_3d", "frames", "occupied_voxels"}, false);
+    printStage("Grid publication: toOccupancyValues", "BM_OccupancyValues", {"grid_cells"}, false);
+    printStage("Grid publication: occlusionBoundary", "BM_OcclusionBoundary", {"grid_cells", "boundary_cells"}, false);
 
     const double icp = ms("BM_Icp", "map_m:40/sweeps:1/crop:1");
     const double grid = ms("BM_GridInsert", "map_m:40/stripe_samples:" + std::to_string(kDefaultSamples));
@@ -455,50 +430,6 @@ public:
                   kDefaultSamples, icp, grid, voxel, values, boundary, icp + grid + voxel + values + boundary);
     }
   }
-
-private:
-  struct Row
-  {
-    std::string args;
-    double ms = 0.0;      // real time per call
-    double cpu_ms = 0.0;  // CPU time per call (real time also counts waiting for a core)
-    std::map<std::string, double> counters;
-  };
-
-  double ms(const std::string& function, const std::string& args) const
-  {
-    const auto it = rows_.find(function);
-    if (it == rows_.end())
-      return 0.0;
-    for (const Row& row : it->second)
-      if (row.args == args)
-        return row.ms;
-    return 0.0;
-  }
-
-  void printStage(const char* title, const std::string& function, const std::vector<const char*>& counters) const
-  {
-    const auto it = rows_.find(function);
-    if (it == rows_.end() || it->second.empty())
-      return;
-    std::printf("\n%s\n%-28s %10s %8s %10s", title, "case", "ms", "x base", "cpu ms");
-    for (const char* name : counters)
-      std::printf(" %14s", name);
-    std::printf("\n");
-    const double base = it->second.front().ms;
-    for (const Row& row : it->second)
-    {
-      std::printf("%-28s %10.2f %8.2f %10.2f", row.args.c_str(), row.ms, row.ms / base, row.cpu_ms);
-      for (const char* name : counters)
-      {
-        const auto c = row.counters.find(name);
-        std::printf(" %14.0f", c == row.counters.end() ? 0.0 : c->second);
-      }
-      std::printf("\n");
-    }
-  }
-
-  std::map<std::string, std::vector<Row>> rows_;  // [function] -> runs in the order run
 };
 
 }  // namespace

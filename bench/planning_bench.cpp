@@ -35,8 +35,7 @@
 #include <utility>
 #include <vector>
 
-#include <unistd.h>
-
+#include "recording_reporter.h"
 #include "trinocular_nbv/core/grid_navigation.h"
 #include "trinocular_nbv/core/next_view_planner.h"
 #include "trinocular_nbv/core/planning_grid.h"
@@ -384,41 +383,16 @@ BENCHMARK(BM_Navigation)->Apply(navigationCases);
 BENCHMARK(BM_Positioning)->Apply(navigationCases);
 BENCHMARK(BM_Decision)->Apply(decisionCases);
 
-/// The console output, plus the real time and counters of every run for the summary.
-class SummaryReporter : public benchmark::ConsoleReporter
+/// The console output, then a summary of every stage.
+class SummaryReporter : public RecordingReporter
 {
 public:
-  SummaryReporter()
-      : ConsoleReporter(isatty(fileno(stdout)) ? benchmark::ConsoleReporter::OO_Defaults
-                                               : benchmark::ConsoleReporter::OO_Tabular)
-  {
-  }
-
-  void ReportRuns(const std::vector<Run>& runs) override
-  {
-    for (const Run& run : runs)
-    {
-      if (run.run_type == Run::RT_Iteration && !run.error_occurred)
-      {
-        Row row;
-        row.args = run.run_name.args;
-        row.ms = 1e3 * run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
-        row.cpu_ms = 1e3 * run.GetAdjustedCPUTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
-        for (const auto& counter : run.counters)
-          row.counters[counter.first] = counter.second.value;
-        rows_[run.run_name.function_name].push_back(row);
-      }
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-
-  /// Per stage: ms per call (CPU time: on a shared machine the real time also counts waiting for a core), the
-  /// real time, the ratio to the stage's first case, and the counters; then how the prediction's cost grows
-  /// and its share of one decision with 1000 candidates on the 40 m map.
+  /// Per stage: CPU ms per call, its ratio to the stage's first case, the real time and the counters; then
+  /// how the costs grow, and the prediction's share of one decision with 1000 candidates on the 40 m map.
   void printSummary() const
   {
-    printStage("Prediction: prepare the grid (once per decision)", "BM_Prepare", {"grid_cells", "unseen_pct"});
-    printStage("Prediction: A_k for all candidates", "BM_Gain", {"candidates", "mean_gain"});
+    printStage("Prediction: prepare the grid (once per decision)", "BM_Prepare", {"grid_cells", "unseen_pct"}, true);
+    printStage("Prediction: A_k for all candidates", "BM_Gain", {"candidates", "mean_gain"}, true);
 
     const auto perCandidate = [this](int map_m, int kind, int candidates, int coarsening)
     {
@@ -438,11 +412,11 @@ public:
                 perCandidate(40, kExplored, 1000, 2));
 
     printStage("Positioning: setMap + setRobot (once per decision)", "BM_Navigation",
-               {"grid_cells", "valid_cells", "reachable_cells"});
+               {"grid_cells", "valid_cells", "reachable_cells"}, true);
     printStage("Positioning: checkPositioning of 1000 candidates", "BM_Positioning",
-               {"candidates", "accepted", "mean_path_m"});
+               {"candidates", "accepted", "mean_path_m"}, true);
     printStage("Whole decision on given candidates (positioning, prediction, decision)", "BM_Decision",
-               {"positioning_ms", "prediction_ms", "reachable"});
+               {"positioning_ms", "prediction_ms", "reachable"}, true);
     std::printf("\nDecision [ms, CPU] by map size and candidate count:\n  %-10s", "map");
     for (int count : kCandidateCounts)
       std::printf(" %10d", count);
@@ -464,50 +438,6 @@ public:
           "prepare %.2f + gains %.2f = %.2f; the whole decision's budget is 20\n",
           prepare, gains, prepare + gains);
   }
-
-private:
-  struct Row
-  {
-    std::string args;
-    double ms = 0.0;      // real time per call
-    double cpu_ms = 0.0;  // CPU time per call (real time also counts waiting for a core)
-    std::map<std::string, double> counters;
-  };
-
-  double cpuMs(const std::string& function, const std::string& args) const
-  {
-    const auto it = rows_.find(function);
-    if (it == rows_.end())
-      return 0.0;
-    for (const Row& row : it->second)
-      if (row.args == args)
-        return row.cpu_ms;
-    return 0.0;
-  }
-
-  void printStage(const char* title, const std::string& function, const std::vector<const char*>& counters) const
-  {
-    const auto it = rows_.find(function);
-    if (it == rows_.end() || it->second.empty())
-      return;
-    std::printf("\n%s\n%-48s %10s %8s %10s", title, "case", "cpu ms", "x base", "real ms");
-    for (const char* name : counters)
-      std::printf(" %12s", name);
-    std::printf("\n");
-    const double base = it->second.front().cpu_ms;
-    for (const Row& row : it->second)
-    {
-      std::printf("%-48s %10.3f %8.2f %10.3f", row.args.c_str(), row.cpu_ms, row.cpu_ms / base, row.ms);
-      for (const char* name : counters)
-      {
-        const auto c = row.counters.find(name);
-        std::printf(" %12.1f", c == row.counters.end() ? 0.0 : c->second);
-      }
-      std::printf("\n");
-    }
-  }
-
-  std::map<std::string, std::vector<Row>> rows_;  // [function] -> runs in the order run
 };
 
 }  // namespace
