@@ -102,8 +102,9 @@ install(TARGETS trinocular_nbv_core trinocular_nbv_ros ${NODELET_LIBRARIES}
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch config rviz urdf worlds DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(PROGRAMS scripts/sensing_demo.py scripts/explore_mission.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(FILES scripts/world_util.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(PROGRAMS scripts/sensing_demo.py scripts/explore_mission.py scripts/tf_remove_frames.py
+        DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(FILES scripts/world_util.py scripts/explore_runner.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # Benchmarks: built by default, run by hand (bench/README in the top README).
 find_package(benchmark QUIET)
@@ -142,7 +143,8 @@ if(CATKIN_ENABLE_TESTING)
 
   foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz
           view_acquisition bad_input_acquisition mapping bad_input_mapping sim_base localization
-          bad_input_localization rejection_kidnap rejection_featureless planner navigation exploration)
+          bad_input_localization rejection_kidnap rejection_featureless planner navigation exploration
+          exploration_faults exploration_simple_room_full exploration_unreachable_target replay rviz_screenshot)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

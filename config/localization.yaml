@@ -97,5 +97,7 @@ reference_radius_m: 5.0
 # cells are used. Default 2.
 reference_min_views: 2
 # Edge of the reference's cells, one registered obstacle point each, with the normal of the local map's
-# points in the cell where they lie along a line [m]. Default 0.05.
+# points in the cell where they lie along a line; a later local map that sees a cell from the same side and
+# nearer (below 0.8 of the range) replaces it, since stereo depth noise grows steeply with range [m].
+# Default 0.05.
 reference_cell_m: 0.05

@@ -7,8 +7,8 @@ map_frame: map
 base_frame: base_link
 
 # --- Planning (GridNavigator: A* over the cells where the round footprint fits, unseen counts as obstacle) ---
-# Radius of the round footprint, as the base cylinder of urdf/trinocular_robot.urdf [m]. Default 0.25.
-robot_radius_m: 0.25
+# Radius of the round footprint, as the base cylinder of urdf/trinocular_robot.urdf [m]. Default 0.18.
+robot_radius_m: 0.18
 # Distance kept from occupied cells beyond the footprint; it also absorbs the cell-centre discretisation
 # and the follower's corner cutting (a few centimetres) [m]. Default 0.05.
 clearance_m: 0.05
@@ -72,6 +72,10 @@ progress_angle_rad: 0.2
 # std_msgs/Bool topic that turns true when the base touches a solid (the simulator's, latched); a goal is
 # aborted when it turns true. Empty: none (a robot without a bumper topic). Default sim/contact.
 contact_topic: sim/contact
+# After a contact the base backs away this far, against its last drive direction, at backoff_speed_mps;
+# a goal arriving meanwhile waits. 0: no back-off [m], [m/s]. Defaults 0.1, 0.1.
+backoff_distance_m: 0.1
+backoff_speed_mps: 0.1
 # A goal is aborted when the robot pose in tf is missing or older than this for this long [s]. Default 1.
 pose_timeout_s: 1.0
 # Longest wait for the transform of a goal into map_frame (at the latest time, as move_base) [s]. Default 0.2.

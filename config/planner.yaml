@@ -43,8 +43,8 @@ gain_scale_per_cell: 0.0
 min_gain_cells: 40.0
 
 # Positioning (step 2): the round footprint on known-empty cells, this far from occupied ones, shifted
-# by at most max_shift_m in shift_step_m rings when it does not fit. Defaults 0.25, 0.05, 0.5, 0.05 [m].
-robot_radius_m: 0.25
+# by at most max_shift_m in shift_step_m rings when it does not fit. Defaults 0.18, 0.05, 0.5, 0.05 [m].
+robot_radius_m: 0.18
 clearance_m: 0.05
 max_shift_m: 0.5
 shift_step_m: 0.05

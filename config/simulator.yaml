@@ -37,8 +37,8 @@ max_angular_speed_rad_s: 1.5
 max_linear_accel_m_s2: 0.5
 max_angular_accel_rad_s2: 2.0
 # Radius of the circular footprint (the base cylinder of urdf/trinocular_robot.urdf); motion into a solid stops
-# the base at the contact (sim/contact) [m]. Default 0.25.
-robot_radius_m: 0.25
+# the base at the contact (sim/contact) [m]. Default 0.18.
+robot_radius_m: 0.18
 # The base brakes to rest when no cmd_vel came for this long (simulated time) [s]. Default 0.5.
 command_timeout_s: 0.5
 # Wheel odometry noise, per metre travelled (rotation in place is measured exactly). For a step of true

@@ -25,6 +25,10 @@ clouds_per_view: 1
 # Longest wait for the head to settle at a view, and for each cloud after it (ROS time; a ROS clock that
 # stops for this long in wall time ends the wait too). The sweep aborts after it [s]. Default 15.
 view_timeout_s: 15.0
+# A view is empty (nothing within the sensor's range, as in a large hall) when this many camera frames
+# (trinocular/left/camera_info) stamped after the head settled brought no cloud: the sweep goes on without
+# it. Without frames the wait above aborts the sweep. Default 10.
+empty_view_frames: 10
 # Longest wait for a transform at a cloud's stamp; the sweep aborts after it [s]. Default 0.5.
 tf_timeout_s: 0.5
 # Clouds with more points are dropped as invalid. Default 2000000.

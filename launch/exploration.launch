@@ -2,10 +2,14 @@
      uses acquire_view, planner/plan and move_base; exploration/state and exploration/progress out. -->
 <launch>
   <arg name="manager"/>
-  <arg name="robot_radius_m" default="0.25"/>
+  <arg name="robot_radius_m" default="0.18"/>
+  <arg name="server_timeout_s" default="60.0"/>
+  <!-- The move_base-compatible action goals go to. -->
+  <arg name="move_base" default="move_base"/>
 
   <node pkg="nodelet" type="nodelet" name="exploration" args="load trinocular_nbv/exploration $(arg manager)"
         output="screen">
+    <remap from="move_base" to="$(arg move_base)"/>
     <!-- Frames of the map and the robot. -->
     <param name="map_frame" value="map"/>
     <param name="base_frame" value="base_link"/>
@@ -15,6 +19,17 @@
     <!-- A view, and a drive, taking longer fail the exploration [s, wall time]. -->
     <param name="view_timeout_s" value="120.0"/>
     <param name="navigation_timeout_s" value="300.0"/>
+    <!-- At the start, acquire_view, move_base and planner/plan are awaited this long, with a warning every
+         5 s [s, wall time]. -->
+    <param name="server_timeout_s" value="$(arg server_timeout_s)"/>
+    <!-- Odometry drifts between registrations (the simulator's heading noise of 2 deg per sqrt(m) puts the
+         robot about 2.6 cm off sideways after 1.2 m, 10 cm after 3 m, against a clearance of 5 cm): a drive
+         stops after max_leg_m since the last scan for a short forward sweep (pan +-leg_stop_pan_rad in
+         leg_stop_pan_step_rad steps, at leg_stop_tilt_rad) to localize, then plans again. 0: never [m, rad]. -->
+    <param name="max_leg_m" value="1.2"/>
+    <param name="leg_stop_pan_rad" value="0.6"/>
+    <param name="leg_stop_pan_step_rad" value="0.6"/>
+    <param name="leg_stop_tilt_rad" value="0.35"/>
     <!-- Views within this distance of an aborted goal are not chosen again [m]. -->
     <param name="blacklist_radius_m" value="0.5"/>
     <!-- This many aborted goals in a row end the exploration (no reachable view). -->

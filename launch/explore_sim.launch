@@ -45,5 +45,5 @@
     <param name="max_views" value="$(arg max_views)"/>
   </node>
 
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find trinocular_nbv)/rviz/mapping.rviz"/>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find trinocular_nbv)/rviz/exploration.rviz"/>
 </launch>

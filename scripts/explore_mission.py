@@ -23,8 +23,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from world_util import coverage, false_free, load_world  # noqa: E402
-from trinocular_nbv.msg import (ExploreAction, ExploreGoal, ExploreResult, RegistrationReport,  # noqa: E402
-                                ViewCandidateArray)
+from trinocular_nbv.msg import (AcquireViewActionGoal, ExploreAction, ExploreGoal, ExploreResult,  # noqa: E402
+                                RegistrationReport, ViewCandidateArray)
 from trinocular_nbv.srv import SaveMap  # noqa: E402
 
 REASONS = {getattr(ExploreResult, name): name.lower() for name in
@@ -51,13 +51,15 @@ class Mission:
         self.max_time_s = rospy.get_param('~max_time_s', 3600.0)
         self.true_times, self.true_poses = [], []
         self.path_length = 0.0
-        self.errors = []          # (view, position error [m]) of every accepted registration
-        self.views = []           # registered positions of every view
+        self.errors = []          # position error [m] of every accepted registration
+        self.sweeps = []          # kinds of the sweeps asked for and not yet registered: 'view' or 'stop'
+        self.registrations = []   # every registration: kind, registered x, y, error [m] (accepted only)
         self.planning_ms = []
         self.last_candidates = None
-        self.coverage_curve = []  # (path length [m], coverage)
+        self.coverage_curve = []  # (path length [m], views, coverage)
         self.last_map = None
         rospy.Subscriber('sim/true_pose', PoseStamped, self.on_true_pose, queue_size=50)
+        rospy.Subscriber('acquire_view/goal', AcquireViewActionGoal, self.on_sweep, queue_size=10)
         rospy.Subscriber('registration_report', RegistrationReport, self.on_report, queue_size=10)
         rospy.Subscriber('planner/candidates', ViewCandidateArray, self.on_candidates, queue_size=10)
         rospy.Subscriber('map', OccupancyGrid, self.on_map, queue_size=1)
@@ -79,12 +81,24 @@ class Mission:
         i = min(max(i, 0), len(self.true_times) - 1)
         return self.true_poses[i]
 
+    def on_sweep(self, msg):
+        # The executive's localization stops ask for a sweep of their own; views take the defaults (step 0).
+        self.sweeps.append('stop' if msg.goal.pan_step_rad != 0.0 else 'view')
+
     def on_report(self, msg):
         p = msg.pose.pose.position
-        self.views.append((p.x, p.y))
+        kind = self.sweeps.pop(0) if self.sweeps else 'view'
         truth = self.true_pose_at(msg.header.stamp.to_sec())
+        error = None
         if msg.accepted and truth is not None:
-            self.errors.append(math.hypot(p.x - truth[0], p.y - truth[1]))
+            error = math.hypot(p.x - truth[0], p.y - truth[1])
+            self.errors.append(error)
+        self.registrations.append({'kind': kind, 'x': round(p.x, 3), 'y': round(p.y, 3),
+                                   'error_m': round(error, 4) if error is not None else None})
+
+    @property
+    def views(self):
+        return [(r['x'], r['y']) for r in self.registrations if r['kind'] == 'view']
 
     def on_candidates(self, msg):
         self.planning_ms.append(msg.planning_time_ms)
@@ -92,7 +106,7 @@ class Mission:
 
     def on_map(self, msg):
         self.last_map = msg
-        self.coverage_curve.append((self.path_length, coverage(self.world, msg)))
+        self.coverage_curve.append((self.path_length, len(self.views), coverage(self.world, msg)))
 
     def run(self):
         client = actionlib.SimpleActionClient('explore', ExploreAction)
@@ -119,6 +133,8 @@ class Mission:
         grid = self.last_map
         wrong, free = false_free(self.world, grid) if grid else (0, 0)
         reached = result is not None and result.reason == ExploreResult.TARGET_REACHED
+        # Path and views when the map first covered 95 % of the world (None: never).
+        to_95 = next(((length, views) for length, views, c in self.coverage_curve if c >= 0.95), None)
         report = {
             'world': self.world.get('name', os.path.basename(self.world_path)),
             'world_file': self.world_path,
@@ -126,6 +142,7 @@ class Mission:
             'mode': 'target' if self.target is not None else 'full',
             'target': self.target,
             'views': int(result.views) if result else len(self.views),
+            'localization_stops': int(result.localization_stops) if result else None,
             'path_length_m': round(self.path_length, 3),
             'coverage': round(coverage(self.world, grid), 4) if grid else 0.0,
             'free_cells': free, 'false_free_cells': wrong,
@@ -136,8 +153,12 @@ class Mission:
             'localization_max_error_m': round(max(self.errors), 4) if self.errors else None,
             'localization_rmse_m': round(math.sqrt(sum(e * e for e in self.errors) / len(self.errors)), 4)
             if self.errors else None,
+            'path_length_to_95_m': round(to_95[0], 3) if to_95 else None,
+            'views_to_95': to_95[1] if to_95 else None,
             'planning_time_ms_median': round(statistics.median(self.planning_ms), 2) if self.planning_ms else None,
             'sim_time_s': round(sim_time, 1), 'wall_time_s': round(wall_time, 1),
+            'registrations': self.registrations,
+            'coverage_curve': [[round(length, 3), views, round(c, 4)] for length, views, c in self.coverage_curve],
         }
         with open(os.path.join(self.output_dir, 'report.json'), 'w') as f:
             json.dump(report, f, indent=2)
@@ -163,6 +184,10 @@ class Mission:
         if self.true_poses:
             xy = np.array(self.true_poses)[:, :2]
             ax.plot(xy[:, 0], xy[:, 1], '-', color='tab:blue', linewidth=1.5, label='path (true)')
+        stops = [(r['x'], r['y']) for r in self.registrations if r['kind'] == 'stop']
+        if stops:
+            ax.plot([x for x, _ in stops], [y for _, y in stops], '.', color='tab:grey', markersize=4,
+                    label='localization stops')
         for k, (x, y) in enumerate(self.views):
             ax.plot(x, y, 'o', color='tab:red', markersize=5, label='views' if k == 0 else None)
             ax.annotate(str(k + 1), (x, y), textcoords='offset points', xytext=(4, 4), fontsize=8, color='tab:red')
@@ -186,7 +211,7 @@ class Mission:
         fig, ax = plt.subplots(figsize=(6, 4))
         if self.coverage_curve:
             curve = np.array(self.coverage_curve)
-            ax.plot(curve[:, 0], curve[:, 1], '.-')
+            ax.plot(curve[:, 0], curve[:, 2], '.-')
         ax.set_xlabel('path length [m]')
         ax.set_ylabel('coverage')
         ax.set_ylim(0.0, 1.0)

@@ -12,7 +12,7 @@
   <link name="base_link">
     <visual>
       <origin xyz="0 0 0.2"/>
-      <geometry><cylinder radius="0.25" length="0.3"/></geometry>
+      <geometry><cylinder radius="0.18" length="0.3"/></geometry>
       <material name="body"/>
     </visual>
     <visual>
@@ -22,7 +22,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 0.2"/>
-      <geometry><cylinder radius="0.25" length="0.3"/></geometry>
+      <geometry><cylinder radius="0.18" length="0.3"/></geometry>
     </collision>
   </link>
 

@@ -963,7 +963,10 @@ bool GridNavigator::setRobot(const Eigen::Vector2d& position_m)
 {
   has_robot_ = true;
   makeSearchSpace(position_m, &robot_space_);
-  robot_paths_ = std::make_shared<PathMemo>();
+  // The memory of the last pose's paths is reused unless a copy shares it.
+  if (!robot_paths_ || robot_paths_.use_count() > 1)
+    robot_paths_ = std::make_shared<PathMemo>();
+  robot_paths_->known.clear();
   if (robot_space_.start < 0)
   {
     robot_cost_m_.clear();
@@ -973,7 +976,11 @@ bool GridNavigator::setRobot(const Eigen::Vector2d& position_m)
   // Left uninitialised: only the cells marked known are ever read, so only their pages are touched.
   const std::size_t n = robot_space_.cells.size();
   robot_paths_->known.assign((n + 63) / 64, 0);
-  robot_paths_->anchor.reset(new int32_t[n]);
+  if (robot_paths_->anchor_size < n)
+  {
+    robot_paths_->anchor.reset(new int32_t[n]);
+    robot_paths_->anchor_size = n;
+  }
   return true;
 }
 

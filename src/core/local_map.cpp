@@ -60,11 +60,14 @@ struct Cell
   std::size_t count;
   Eigen::Vector2d sum;
   Eigen::Matrix2d sum_outer;
+  double range_m;  ///< planar distance of the cell's nearest point from the sensor origin that saw it
 };
 
-// Radius of the window of the mean shift that finds a cell's point, as a fraction of the cell edge, and its steps
-// (see cellsOf()).
+// Radius of the window of the mean shift that finds a cell's point, as a fraction of the cell edge, at least and
+// at most, in multiples of the noise of the cell's surface in between, and its steps (see cellsOf()).
 constexpr double kModeRadiusFraction = 0.3;
+constexpr double kModeMaxRadiusFraction = 1.0;
+constexpr double kModeNoiseFactor = 1.5;
 constexpr int kModeSteps = 3;
 
 std::vector<Cell> cellsOf(const std::vector<MapFrame>& frames, double min_height_m, double max_height_m, double cell_m,
@@ -82,13 +85,15 @@ std::vector<Cell> cellsOf(const std::vector<MapFrame>& frames, double min_height
       if (!(p.allFinite() && p.z() >= min_height_m && p.z() <= max_height_m))
         continue;
       const Eigen::Vector2d point = p.head<2>().cast<double>();
+      const double range_m = (origin - point).norm();
       const Eigen::Vector2d toward =
-          (origin - point).norm() > 0.0 ? Eigen::Vector2d((origin - point).normalized()) : Eigen::Vector2d::Zero();
+          range_m > 0.0 ? Eigen::Vector2d((origin - point) / range_m) : Eigen::Vector2d::Zero();
       const auto inserted = index.emplace(cellKey(point.x(), point.y(), cell_m), cells.size());
       if (inserted.second)
         cells.push_back(Cell{inserted.first->first, point, Eigen::Vector2d::Zero(), 0, Eigen::Vector2d::Zero(),
-                             Eigen::Matrix2d::Zero()});
+                             Eigen::Matrix2d::Zero(), range_m});
       Cell& cell = cells[inserted.first->second];
+      cell.range_m = std::min(cell.range_m, range_m);
       cell.toward += toward;
       ++cell.count;
       cell.sum += point;
@@ -111,11 +116,35 @@ std::vector<Cell> cellsOf(const std::vector<MapFrame>& frames, double min_height
     sorted[next[cell_of[i]]++] = points[i];
 
   // A cell's point: from its measured point nearest the centroid, a few steps of a mean shift over the points
-  // of its 3 x 3 neighbourhood within kModeRadiusFraction of a cell. The mean of a window averages out the
-  // noise of single points (1 cm across a wall seen at 2 m), and the window, unlike the cell, does not cut
-  // the noise of a surface lying on a cell boundary in two (each half's mean lies 0.8 sigma off the
-  // surface), while in a corner cell it stays on the face it started on (the centroid lies off both).
-  const double radius_sqr_m2 = kModeRadiusFraction * kModeRadiusFraction * cell_m * cell_m;
+  // of its 3 x 3 neighbourhood within a window of kModeRadiusFraction of a cell. The mean of a window averages
+  // out the noise of single points (1 cm across a wall seen at 2 m), and the window, unlike the cell, does not
+  // cut the noise of a surface lying on a cell boundary in two (each half's mean lies 0.8 sigma off the
+  // surface), while in a corner cell it stays on the face it started on (the centroid lies off both). Where
+  // the surface is noisier than the window (stereo depth noise grows steeply with range: a door jamb seen
+  // from 3 m scatters 2 cm along the ray), the window widens to kModeNoiseFactor times that noise, the minor
+  // scatter axis of the neighbourhood, up to kModeMaxRadiusFraction of a cell: a narrow window would stop on
+  // a local bump of the noise, and its 5 cm reference cells lay 1 to 3 cm off the jamb.
+  const double min_radius_sqr_m2 = kModeRadiusFraction * kModeRadiusFraction * cell_m * cell_m;
+  const double max_radius_sqr_m2 = kModeMaxRadiusFraction * kModeMaxRadiusFraction * cell_m * cell_m;
+  const auto neighbourhoodNoiseSqr = [&](std::int64_t ix, std::int64_t iy)
+  {
+    double n = 0.0;
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d sum_outer = Eigen::Matrix2d::Zero();
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+      {
+        const auto it = index.find(cellKey(ix + dx, iy + dy));
+        if (it == index.end())
+          continue;
+        n += static_cast<double>(cells[it->second].count);
+        sum += cells[it->second].sum;
+        sum_outer += cells[it->second].sum_outer;
+      }
+    const Eigen::Vector2d mean = sum / n;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(sum_outer / n - mean * mean.transpose());
+    return std::max(solver.eigenvalues()(0), 0.0);
+  };
   for (std::size_t c = 0; c < cells.size(); ++c)
   {
     Cell& cell = cells[c];
@@ -128,6 +157,9 @@ std::vector<Cell> cellsOf(const std::vector<MapFrame>& frames, double min_height
         cell.point = sorted[i];
       }
     const std::int64_t ix = cellIndex(cell.point.x(), cell_m), iy = cellIndex(cell.point.y(), cell_m);
+    const double radius_sqr_m2 =
+        std::min(std::max(min_radius_sqr_m2, kModeNoiseFactor * kModeNoiseFactor * neighbourhoodNoiseSqr(ix, iy)),
+                 max_radius_sqr_m2);
     for (int step = 0; step < kModeSteps; ++step)
     {
       Eigen::Vector2d sum = Eigen::Vector2d::Zero();
@@ -284,10 +316,22 @@ void ObstaclePointMap::insert(const std::vector<MapFrame>& frames_map, double mi
       // A cell dense in one view (a surface seen closely, a jamb) counts as confirmed at once: wrong
       // stereo matches scatter, they do not pile up.
       const int views = cell.count >= kDenseCellPoints ? 2 : 1;
-      const auto inserted = cells_.emplace(cell.key, Sample{all_cells[all_index.at(cell.key)].point, surface.normal,
-                                                            surface.facing, surface.facing_is_normal, views});
-      if (!inserted.second)
-        inserted.first->second.views += views;
+      const Cell& all = all_cells[all_index.at(cell.key)];
+      const Sample sample{all.point, surface.normal, surface.facing, surface.facing_is_normal, views, all.range_m};
+      const auto inserted = cells_.emplace(cell.key, sample);
+      if (inserted.second)
+        continue;
+      Sample& kept = inserted.first->second;
+      kept.views += views;
+      // Stereo depth noise grows steeply with range (a cell point seen from 3 m lies 1 to 3 cm off its
+      // surface, from 1.5 m 1 to 2 mm): a nearer view of the same side replaces it, so that a door jamb
+      // glimpsed from afar, often the only feature along a corridor, does not keep its far error.
+      if (sample.range_m < kRefineRangeRatio * kept.range_m && sample.facing.dot(kept.facing) > 0.0)
+      {
+        const int total_views = kept.views;
+        kept = sample;
+        kept.views = total_views;
+      }
     }
   }
 }

@@ -18,6 +18,10 @@ namespace trinocular_nbv
 namespace
 {
 
+// Fraction by which the robust cost of the refinement from ICP's pose must undercut that from the odometry
+// guess to win (see registerLocalMap()).
+constexpr double kIcpCostMargin = 0.1;
+
 double wrapAngle(double angle_rad) { return std::atan2(std::sin(angle_rad), std::cos(angle_rad)); }
 
 bool finitePositive(double value) { return std::isfinite(value) && value > 0.0; }
@@ -183,17 +187,17 @@ double cauchyLoss(double residual_m, double scale_m)
   return 0.5 * scale_m * scale_m * std::log1p(residual_m * residual_m / (scale_m * scale_m));
 }
 
-/// Gauss-Newton on the residuals in their metrics (iteratively reweighted, Cauchy, annealed). A damping of 1e-6 of
-/// the trace keeps a sliding (rank-deficient) direction from running away; such a registration is rejected
-/// later anyway.
+/// Gauss-Newton on the residuals in their metrics (iteratively reweighted, Cauchy, annealed from half of
+/// initial_scale_m down to robust_scale_m, or at robust_scale_m throughout when initial_scale_m is no larger). A
+/// damping of 1e-6 of the trace keeps a sliding (rank-deficient) direction from running away; such a
+/// registration is rejected later anyway.
 Refinement refine(const LocalMapRegistrationConfig& config, const mrpt::maps::CSimplePointsMap& map_global,
                   const std::vector<Eigen::Vector2d>& global, const std::vector<Eigen::Matrix2d>& metrics,
-                  const std::vector<Eigen::Vector2d>& local, const FreeSpaceQuery& is_free, const Pose2D& start)
+                  const std::vector<Eigen::Vector2d>& local, const FreeSpaceQuery& is_free, const Pose2D& start,
+                  double initial_scale_m)
 {
   Pose2D pose = start;
-  // The Cauchy scale anneals from the match distance down to robust_scale_m: a start a few centimetres off
-  // must still feel its few decisive partners (door jambs), which a narrow kernel would ignore.
-  double scale_m = config.match_distance_m;
+  double scale_m = initial_scale_m;
   for (int it = 0; it < config.refinement_iterations; ++it)
   {
     scale_m = std::max(config.robust_scale_m, 0.5 * scale_m);
@@ -357,13 +361,23 @@ RegistrationResult LocalMapRegistration::registerLocalMap(const RegistrationRefe
   const std::vector<Eigen::Matrix2d> metrics = estimateMetrics(
       map_global, global, global_normals, config_.normal_neighbours, config_.normal_radius_m, config_.max_line_ratio);
 
-  // Refinement from two starts, MRPT's result and the odometry guess; the lower robust cost wins. Point-to-point
-  // ICP can slide along a corridor whose only features are door jambs (it matches more of the newly seen walls
-  // there), while odometry between two stops is off by centimetres only, inside the refinement's reach; the
-  // slid pose's lower cost for its larger overlap is outweighed by its jambs in door openings seen free.
-  const Refinement from_icp = refine(config_, map_global, global, metrics, local, reference.is_free, pose);
-  const Refinement from_guess = refine(config_, map_global, global, metrics, local, reference.is_free, guess_map_local);
-  pose = from_guess.cost < from_icp.cost ? from_guess.pose : from_icp.pose;
+  // Refinement from three starts: MRPT's result and the odometry guess with the Cauchy scale annealed from the
+  // match distance (a start a few centimetres off must still feel its few decisive partners, door jambs, which
+  // a narrow kernel would ignore), and the guess with the narrow kernel throughout. Point-to-point ICP can slide
+  // along a corridor whose only features are door jambs, since it matches more of the newly seen walls there,
+  // and so can the annealed refinement in its first, wide steps; odometry between two stops is off by
+  // centimetres only, where the narrow kernel already holds on to the jambs. The lower robust cost wins, the
+  // slid pose's larger overlap being outweighed by its jambs in door openings seen free; ICP's by a margin
+  // only: at a corridor stop the two costs can differ by a single point in a free cell.
+  const Refinement from_icp =
+      refine(config_, map_global, global, metrics, local, reference.is_free, pose, config_.match_distance_m);
+  Refinement from_guess =
+      refine(config_, map_global, global, metrics, local, reference.is_free, guess_map_local, config_.match_distance_m);
+  const Refinement from_guess_narrow =
+      refine(config_, map_global, global, metrics, local, reference.is_free, guess_map_local, config_.robust_scale_m);
+  if (from_guess_narrow.cost < from_guess.cost)
+    from_guess = from_guess_narrow;
+  pose = from_icp.cost < (1.0 - kIcpCostMargin) * from_guess.cost ? from_icp.pose : from_guess.pose;
   result.pose_map = pose;
   result.correction_m = std::hypot(pose.x_m - guess_map_local.x_m, pose.y_m - guess_map_local.y_m);
   result.correction_rad = std::abs(wrapAngle(pose.yaw_rad - guess_map_local.yaw_rad));

@@ -60,6 +60,7 @@ NextViewPlanner::NextViewPlanner(const NextViewPlannerConfig& config)
   const std::string reason = config_.validate();
   if (!reason.empty())
     throw std::invalid_argument("NextViewPlanner: " + reason);
+  workspace_ = std::make_unique<Workspace>(config_.navigation);
 }
 
 ViewPlan NextViewPlanner::plan(const PlanningGrid& grid, const Pose2D& robot, const PlanRequest& request) const
@@ -93,8 +94,15 @@ ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot
   ViewPlan result;
   result.candidates = std::move(candidates);
 
+  // The kept workspace, or a fresh one while another call uses it.
+  std::unique_lock<std::mutex> lock(workspace_->mutex, std::try_to_lock);
+  std::unique_ptr<Workspace> own;
+  if (!lock.owns_lock())
+    own = std::make_unique<Workspace>(config_.navigation);
+  Workspace& work = own ? *own : *workspace_;
+
   Clock::time_point positioning_start = Clock::now();
-  GridNavigator navigator(config_.navigation);
+  GridNavigator& navigator = work.navigator;
   navigator.setMap(grid);
   const Eigen::Vector2d robot_m(robot.x_m, robot.y_m);
   navigator.setRobot(robot_m);
@@ -102,7 +110,8 @@ ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot
 
   const Clock::time_point prediction_start = Clock::now();
   const ViewPredictor predictor(config_.prediction, grid.resolution_m);
-  const PredictionGrid prediction_grid = predictor.prepare(grid);
+  predictor.prepare(grid, &work.prediction_grid);
+  const PredictionGrid& prediction_grid = work.prediction_grid;
   result.prediction_time_ms += millisecondsSince(prediction_start);
   // The default wedge (pan +-2.7 rad) leaves a 0.6 deg sliver, 3 cm at 3 m: less than a cell, so turning
   // the heading would gain nothing.
@@ -119,13 +128,15 @@ ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot
       candidate.rejection = "a localization view was requested";
       continue;
     }
-    const Eigen::Vector2d position(candidate.pose.x_m, candidate.pose.y_m);
-    if (std::any_of(request.blacklist.begin(), request.blacklist.end(), [&](const Eigen::Vector2d& p) {
-          return (p - position).norm() <= request.blacklist_radius_m;
-        }))
+    const auto blacklisted = [&](const Pose2D& pose) {
+      const Eigen::Vector2d position(pose.x_m, pose.y_m);
+      return std::any_of(request.blacklist.begin(), request.blacklist.end(),
+                         [&](const Eigen::Vector2d& p) { return (p - position).norm() <= request.blacklist_radius_m; });
+    };
+    if (blacklisted(candidate.pose))
     {
       candidate.rejected = true;
-      candidate.rejection = "blacklisted (navigation aborted near here)";
+      candidate.rejection = "blacklisted (navigation aborted or a view taken near here)";
       continue;
     }
     positioning_start = Clock::now();
@@ -135,6 +146,13 @@ ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot
     {
       candidate.rejected = true;
       candidate.rejection = positioning.rejection;
+      continue;
+    }
+    // Positioning may shift a candidate into a blacklisted place.
+    if (blacklisted(positioning.pose))
+    {
+      candidate.rejected = true;
+      candidate.rejection = "blacklisted after positioning (navigation aborted or a view taken near here)";
       continue;
     }
     any_positioned = true;

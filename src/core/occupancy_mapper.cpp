@@ -30,6 +30,55 @@ constexpr uint8_t kPgmFree = 254;
 constexpr uint8_t kPgmOccupied = 0;
 constexpr uint8_t kPgmUnseen = 205;
 
+/// The nearest occupied cell of an insertion around one sensor origin, per azimuth bin. Free space is marked
+/// only in front of it: a ray cannot pass through a surface that the same local map saw (its frames sample
+/// different azimuths, so one frame's spurious far point would otherwise clear a streak through a wall
+/// another frame saw, and a chord joining two rays across a convex corner would clear the corner's inside).
+struct OcclusionHorizon
+{
+  static constexpr int kBins = 8192;
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  double margin_m = 0.0;  ///< half a cell: the surface cell itself and what lies in front of it stay visible
+  std::vector<double> range_m = std::vector<double>(kBins, std::numeric_limits<double>::infinity());
+
+  static int bin(double azimuth_rad)
+  {
+    const int b = static_cast<int>(std::floor((azimuth_rad + M_PI) * (kBins / (2.0 * M_PI))));
+    return ((b % kBins) + kBins) % kBins;
+  }
+
+  OcclusionHorizon(const Eigen::Vector2d& o, const std::vector<Eigen::Vector2d>& occupied_centres, double resolution,
+                   double max_range_m)
+    : origin(o), margin_m(0.5 * resolution)
+  {
+    const double reach = max_range_m + resolution;
+    for (const Eigen::Vector2d& c : occupied_centres)
+    {
+      const Eigen::Vector2d d = c - origin;
+      const double r = d.norm();
+      if (r > reach || r < 1e-9)
+        continue;
+      // The cell spans half a cell either side of its centre across the line of sight.
+      const double half_width_rad = r <= margin_m ? M_PI : std::asin(margin_m / r);
+      const double azimuth = std::atan2(d.y(), d.x());
+      const int first = bin(azimuth - half_width_rad);
+      const int count = std::min(kBins, static_cast<int>(std::ceil(2.0 * half_width_rad * kBins / (2.0 * M_PI))) + 1);
+      for (int k = 0; k < count; ++k)
+      {
+        double& nearest = range_m[(first + k) % kBins];
+        nearest = std::min(nearest, r);
+      }
+    }
+  }
+
+  /// Whether p lies in front of (or in) the nearest occupied cell in its direction.
+  bool visible(const Eigen::Vector2d& p) const
+  {
+    const Eigen::Vector2d d = p - origin;
+    return d.norm() <= range_m[bin(std::atan2(d.y(), d.x()))] + margin_m;
+  }
+};
+
 /// Cell marks of one insertion over the (already grown) grid: occupied overrides free.
 struct Marks
 {
@@ -50,20 +99,14 @@ struct Marks
     cell = std::max(cell, value);
   }
 
-  // Samples at a quarter cell, so every cell the segment crosses more than a corner is marked.
-  void markSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, uint8_t value)
-  {
-    const double length = (b - a).norm();
-    const int steps = std::max(1, static_cast<int>(std::ceil(length / (0.25 * resolution))));
-    for (int k = 0; k <= steps; ++k)
-    {
-      const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / steps);
-      mark(p.x(), p.y(), value);
-    }
-  }
+  // Samples at a quarter cell, so every cell the segment crosses more than a corner is marked; with a horizon,
+  // free marking stops where the segment passes behind an occupied cell.
+  void markSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, uint8_t value,
+                   const OcclusionHorizon* horizon = nullptr);
 
-  // Free for every cell whose centre lies inside the triangle (edges included).
-  void fillTriangle(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c)
+  // Free for every cell whose centre lies inside the triangle (edges included) and in front of the horizon.
+  void fillTriangle(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                    const OcclusionHorizon& horizon)
   {
     const auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v) { return u.x() * v.y() - u.y() * v.x(); };
     const double area2 = cross(b - a, c - a);
@@ -79,7 +122,8 @@ struct Marks
       for (int ix = ix0; ix <= ix1; ++ix)
       {
         const Eigen::Vector2d p(origin_x + (ix + 0.5) * resolution, origin_y + (iy + 0.5) * resolution);
-        if (sign * cross(b - a, p - a) >= -eps && sign * cross(c - b, p - b) >= -eps && sign * cross(a - c, p - c) >= -eps)
+        if (sign * cross(b - a, p - a) >= -eps && sign * cross(c - b, p - b) >= -eps &&
+            sign * cross(a - c, p - c) >= -eps && horizon.visible(p))
         {
           uint8_t& cell = cells[static_cast<std::size_t>(iy) * width + ix];
           cell = std::max(cell, kMarkFree);
@@ -87,6 +131,20 @@ struct Marks
       }
   }
 };
+
+void Marks::markSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, uint8_t value,
+                        const OcclusionHorizon* horizon)
+{
+  const double length = (b - a).norm();
+  const int steps = std::max(1, static_cast<int>(std::ceil(length / (0.25 * resolution))));
+  for (int k = 0; k <= steps; ++k)
+  {
+    const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / steps);
+    if (horizon && !horizon->visible(p))
+      return;
+    mark(p.x(), p.y(), value);
+  }
+}
 
 /// One ray of a frame: its end and what lies beyond it.
 struct Ray
@@ -179,23 +237,41 @@ FrameRays buildRays(const MapFrame& frame, const OccupancyMapperConfig& config)
   return out;
 }
 
-void rasterizeFrame(const FrameRays& frame, const OccupancyMapperConfig& config, Marks* marks)
+/// How two neighbouring rays of a frame connect.
+enum class RayPair
 {
-  const Eigen::Vector2d& o = frame.origin;
-  for (const Ray& ray : frame.rays)
+  kApart,          ///< too far apart in azimuth: nothing between them is known
+  kJoined,         ///< ends on one surface: the triangle up to it is free, the segment between the ends a surface
+  kDiscontinuity,  ///< a depth step: only the sector up to the nearer end is free
+};
+
+RayPair connect(const Eigen::Vector2d& o, const Ray& a, const Ray& b, double gap_rad, const OccupancyMapperConfig& config)
+{
+  if (gap_rad > config.max_ray_gap_rad || gap_rad <= 0.0)
+    return RayPair::kApart;
+  const Eigen::Vector2d segment = b.end - a.end;
+  const double length = segment.norm();
+  if (length > config.join_gap_m)
+    return RayPair::kDiscontinuity;
+  if (length > 1e-9)
   {
-    marks->markSegment(o, ray.end, kMarkFree);
-    if (ray.end_is_hit)
-      marks->mark(ray.end.x(), ray.end.y(), kMarkOccupied);
-    for (const Eigen::Vector2d& p : ray.far_floor)
-      marks->mark(p.x(), p.y(), kMarkFree);
-    for (const Eigen::Vector2d& p : ray.far_hits)
-      marks->mark(p.x(), p.y(), kMarkOccupied);
+    const double range_a = (a.end - o).norm();
+    const double range_b = (b.end - o).norm();
+    const Eigen::Vector2d far_dir = ((range_a > range_b ? a.end : b.end) - o).normalized();
+    const double cos_angle = std::min(1.0, std::abs(segment.dot(far_dir)) / length);
+    if (std::acos(cos_angle) < config.min_join_angle_rad)
+      return RayPair::kDiscontinuity;
   }
+  return RayPair::kJoined;
+}
+
+/// Calls f(a, b, how) for every pair of neighbouring rays (the last with the first, across +-pi).
+template <typename F>
+void forEachRayPair(const FrameRays& frame, const OccupancyMapperConfig& config, F f)
+{
   const std::size_t n = frame.rays.size();
   if (n < 2)
     return;
-  const double two_pi = 2.0 * M_PI;
   for (std::size_t k = 0; k < n; ++k)
   {
     const std::size_t next = (k + 1) % n;
@@ -203,35 +279,52 @@ void rasterizeFrame(const FrameRays& frame, const OccupancyMapperConfig& config,
       break;
     const Ray& a = frame.rays[k];
     const Ray& b = frame.rays[next];
-    double gap = b.azimuth_rad - a.azimuth_rad;
-    if (next == 0)
-      gap += two_pi;
-    if (gap > config.max_ray_gap_rad || gap <= 0.0)
-      continue;
-    const Eigen::Vector2d segment = b.end - a.end;
-    const double length = segment.norm();
-    const double range_a = (a.end - o).norm();
-    const double range_b = (b.end - o).norm();
-    bool joined = length <= config.join_gap_m;
-    if (joined && length > 1e-9)
-    {
-      const Eigen::Vector2d far_dir = ((range_a > range_b ? a.end : b.end) - o).normalized();
-      const double cos_angle = std::min(1.0, std::abs(segment.dot(far_dir)) / length);
-      joined = std::acos(cos_angle) >= config.min_join_angle_rad;
-    }
-    if (joined)
-    {
-      marks->fillTriangle(o, a.end, b.end);
-      if (a.end_is_hit && b.end_is_hit)
-        marks->markSegment(a.end, b.end, kMarkOccupied);
-    }
-    else
-    {
-      // A depth discontinuity: only the sector up to the nearer end is known free.
-      const double r = std::min(range_a, range_b);
-      marks->fillTriangle(o, o + (a.end - o) * (r / range_a), o + (b.end - o) * (r / range_b));
-    }
+    const double gap = b.azimuth_rad - a.azimuth_rad + (next == 0 ? 2.0 * M_PI : 0.0);
+    f(a, b, connect(frame.origin, a, b, gap, config));
   }
+}
+
+/// First pass: the surfaces a frame saw.
+void markOccupied(const FrameRays& frame, const OccupancyMapperConfig& config, Marks* marks)
+{
+  for (const Ray& ray : frame.rays)
+  {
+    if (ray.end_is_hit)
+      marks->mark(ray.end.x(), ray.end.y(), kMarkOccupied);
+    for (const Eigen::Vector2d& p : ray.far_hits)
+      marks->mark(p.x(), p.y(), kMarkOccupied);
+  }
+  forEachRayPair(frame, config, [&](const Ray& a, const Ray& b, RayPair how) {
+    if (how == RayPair::kJoined && a.end_is_hit && b.end_is_hit)
+      marks->markSegment(a.end, b.end, kMarkOccupied);
+  });
+}
+
+/// Second pass: the free space a frame saw, in front of every surface of the insertion.
+void markFree(const FrameRays& frame, const OccupancyMapperConfig& config, const OcclusionHorizon& horizon,
+              Marks* marks)
+{
+  const Eigen::Vector2d& o = frame.origin;
+  for (const Ray& ray : frame.rays)
+  {
+    marks->markSegment(o, ray.end, kMarkFree, &horizon);
+    // Floor seen over a low object: measured, so free whatever lies in front.
+    for (const Eigen::Vector2d& p : ray.far_floor)
+      marks->mark(p.x(), p.y(), kMarkFree);
+  }
+  forEachRayPair(frame, config, [&](const Ray& a, const Ray& b, RayPair how) {
+    if (how == RayPair::kJoined)
+    {
+      marks->fillTriangle(o, a.end, b.end, horizon);
+    }
+    else if (how == RayPair::kDiscontinuity)
+    {
+      const double range_a = (a.end - o).norm();
+      const double range_b = (b.end - o).norm();
+      const double r = std::min(range_a, range_b);
+      marks->fillTriangle(o, o + (a.end - o) * (r / range_a), o + (b.end - o) * (r / range_b), horizon);
+    }
+  });
 }
 
 void setError(std::string* error, const std::string& text)
@@ -467,7 +560,16 @@ std::size_t OccupancyMapper::insert(const std::vector<MapFrame>& local_map)
   marks.resolution = resolution();
   marks.cells.assign(static_cast<std::size_t>(marks.width) * marks.height, kMarkNone);
   for (const FrameRays& frame : frames)
-    rasterizeFrame(frame, config_, &marks);
+    markOccupied(frame, config_, &marks);
+  std::vector<Eigen::Vector2d> occupied_centres;
+  for (int iy = 0; iy < marks.height; ++iy)
+    for (int ix = 0; ix < marks.width; ++ix)
+      if (marks.cells[static_cast<std::size_t>(iy) * marks.width + ix] == kMarkOccupied)
+        occupied_centres.emplace_back(marks.origin_x + (ix + 0.5) * marks.resolution,
+                                      marks.origin_y + (iy + 0.5) * marks.resolution);
+  for (const FrameRays& frame : frames)
+    markFree(frame, config_, OcclusionHorizon(frame.origin, occupied_centres, marks.resolution, config_.max_range_m),
+             &marks);
 
   // MRPT fuses probabilities of being free.
   const float p_free_hit = static_cast<float>(1.0 - config_.hit_probability);

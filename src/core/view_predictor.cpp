@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -16,6 +17,11 @@ constexpr uint8_t kBlocking = 0x80;
 constexpr uint8_t kWeightMask = 0x7f;
 constexpr int kMaxCoarsening = 11;  // 11 * 11 map cells still fit the 7 weight bits
 constexpr double kMaxRangeCells = 1000.0;
+constexpr int kTileCells = 4;    // PredictionGrid::tile
+// Lit intervals are checked for weight left in their reach at an octant's first swept column and every this many
+// columns: a failed check costs about what a column of the interval does (4 cost more than they saved on unexplored
+// maps, 16 lose little on explored ones).
+constexpr int kWeightCheckColumns = 16;
 constexpr double kMaxCellIndex = 1e8;  // farther poses are refused: cell indices times coarsening must fit an int
 constexpr double kTwoPi = 2.0 * M_PI;
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -99,11 +105,17 @@ __attribute__((noinline)) int scanDirect(DirectCursor* cursor, int b, int last, 
   return scanRows(cursor, b, last, cb, ce, weight, blocked);
 }
 
-/// A query whose whole disc lies inside the prepared grid.
+/// A query whose whole disc lies inside the prepared grid. (Reading rows along x a word at a time, and rows along y
+/// from a column-major copy, saved nothing measurable.)
 struct DirectAccess
 {
-  const uint8_t* centre;
-  int stride;
+  const uint8_t* centre;           // the sensor's cell in PredictionGrid::cells
+  int stride;                      // PredictionGrid::width
+  const uint32_t* weighted_tiles;  // PredictionGrid::weighted_tiles
+  const uint32_t* marked_tiles;    // PredictionGrid::marked_tiles
+  int tile_stride;                 // tile_columns + 1
+  int cx;                          // the sensor's cell
+  int cy;
   using Cursor = DirectCursor;
   Cursor at(int i, int k, int di, int dk) const { return {centre + k * stride + i, dk * stride + di}; }
   int scan(Cursor* cursor, int b, int last, int cb, int ce, uint64_t* weight, bool* blocked) const
@@ -111,6 +123,38 @@ struct DirectAccess
     return scanDirect(cursor, b, last, cb, ce, weight, blocked);
   }
   uint8_t operator()(int i, int k) const { return centre[k * stride + i]; }
+  /// True when no tile counted by a table meets the box [i0, i1] x [k0, k1] (inside the disc's square).
+  bool noTile(const uint32_t* table, int i0, int k0, int i1, int k1) const
+  {
+    // Non-negative: the disc's square lies on the grid.
+    const unsigned tx0 = static_cast<unsigned>(cx + i0) / kTileCells;
+    const unsigned tx1 = static_cast<unsigned>(cx + i1) / kTileCells + 1;
+    const unsigned ty0 = static_cast<unsigned>(cy + k0) / kTileCells;
+    const unsigned ty1 = static_cast<unsigned>(cy + k1) / kTileCells + 1;
+    const std::size_t w = static_cast<std::size_t>(tile_stride);
+    return table[ty1 * w + tx1] - table[ty0 * w + tx1] - table[ty1 * w + tx0] + table[ty0 * w + tx0] == 0;
+  }
+  /// True when no cell of the box [i0, i1] x [k0, k1] (inside the disc's square) has weight.
+  bool weightless(int i0, int k0, int i1, int k1) const { return noTile(weighted_tiles, i0, k0, i1, k1); }
+  /// True when no cell of the box blocks or has weight.
+  bool unmarked(int i0, int k0, int i1, int k1) const { return noTile(marked_tiles, i0, k0, i1, k1); }
+  /// The largest d <= limit such that no cell with |i|, |k| <= d blocks or has weight (to the tile); -1 when the
+  /// sensor's own tile has one.
+  int clearReach(int limit) const
+  {
+    if (!noTile(marked_tiles, 0, 0, 0, 0))
+      return -1;  // the common case on unexplored maps, found at once
+    int lo = 0, hi = limit;
+    while (lo < hi)
+    {
+      const int mid = (lo + hi + 1) / 2;
+      if (noTile(marked_tiles, -mid, -mid, mid, mid))
+        lo = mid;
+      else
+        hi = mid - 1;
+    }
+    return lo;
+  }
 };
 
 /// Near the prepared grid's edge: cells beyond it are unseen and not blocking.
@@ -140,6 +184,9 @@ struct CheckedAccess
   {
     return scanRows(cursor, b, last, cb, ce, weight, blocked);
   }
+  bool weightless(int, int, int, int) const { return false; }  // rare enough to go without
+  int clearReach(int) const { return -1; }
+  bool unmarked(int, int, int, int) const { return false; }
   uint8_t operator()(int i, int k) const
   {
     const int x = cx + i, y = cy + k;
@@ -163,6 +210,9 @@ struct OutsideAccess
   {
     return scanRows(cursor, b, last, cb, ce, weight, blocked);
   }
+  bool weightless(int, int, int, int) const { return outside == 0; }
+  int clearReach(int) const { return -1; }
+  bool unmarked(int, int, int, int) const { return false; }
   uint8_t operator()(int, int) const { return outside; }
 };
 
@@ -263,8 +313,8 @@ void initialLight(int k, bool full_circle, double start_rad, double width_rad, I
  * lit holds the initial light and is used up; next and columns are scratch.
  */
 template <bool kList, class Access>
-uint64_t sweepOctant(int octant, const Access& access, double fx, double fy, double range, double min_range,
-                     IntervalList* lit, IntervalList* next, std::vector<Column>* columns,
+uint64_t sweepOctant(int octant, const Access& access, int first_column, double fx, double fy, double range,
+                     double min_range, IntervalList* lit, IntervalList* next, std::vector<Column>* columns,
                      std::vector<std::pair<int, int>>* list)
 {
   const OctantFrame& o = kOctants[octant];
@@ -294,58 +344,80 @@ uint64_t sweepOctant(int octant, const Access& access, double fx, double fy, dou
   while (!onDiagonalSide(octant_high, 0.5 - ua))
     --octant_high;
 
-  // The columns within range and their row bounds, computed ahead (the sweep's branches are hard to
-  // predict, and would expose each column's chain of square roots and roundings). Estimates are corrected
-  // by one row either way with the exact tests.
+  // The columns within range and their row bounds, computed ahead in blocks of kWeightCheckColumns (the sweep's
+  // branches are hard to predict, and would expose each column's chain of square roots and roundings; an octant
+  // that goes dark early skips the blocks it does not reach). Estimates are corrected by one row either way with
+  // the exact tests.
   int column_count = floorInt(range - 0.5 + ua) + 1;
   column_count -= (column_count - 1) + 0.5 - ua > range;
   column_count += column_count + 0.5 - ua <= range;
   if (columns->size() < static_cast<std::size_t>(std::max(0, column_count)))
     columns->resize(static_cast<std::size_t>(column_count));
-  for (int a = 0; a < column_count; ++a)
+  const auto computeColumns = [&](int begin, int end)
   {
-    Column& c = (*columns)[static_cast<std::size_t>(a)];
-    c.u1 = a + 1.0 - ua;
-    c.uc = a + 0.5 - ua;
-    c.u0 = std::max(0.0, a - ua);
-    const double uc2 = c.uc * c.uc;
-    // No ray of the octant crosses rows above the diagonal. In the inner columns (u < range / sqrt(2)) the
-    // whole octant is in range, which the tests below find without square roots.
-    const int diagonal = floorInt(c.u1 + vb);
-    // The last row whose square reaches into the disc (a superset is harmless: what lies beyond the range
-    // hides nothing in range), capped at the diagonal.
-    c.scan_top = diagonal;
-    if (v0(diagonal) * v0(diagonal) + c.u0 * c.u0 > range2)
-      c.scan_top = std::min(diagonal, floorInt(std::sqrt(std::max(0.0, range2 - c.u0 * c.u0)) + vb) + 1);
-    // The last row whose centre is in range and in the octant, the first beyond min_range.
-    const auto inRange = [&](int b) { return vc(b) * vc(b) + uc2 <= range2; };
-    int count_top = octant_high + a;
-    if (!inRange(count_top))
+    for (int a = begin; a < end; ++a)
     {
-      count_top = floorInt(std::sqrt(std::max(0.0, range2 - uc2)) - centre_offset);
-      count_top -= !inRange(count_top);
-      count_top += inRange(count_top + 1);
-      count_top = std::min(count_top, octant_high + a);
+      Column& c = (*columns)[static_cast<std::size_t>(a)];
+      c.u1 = a + 1.0 - ua;
+      c.uc = a + 0.5 - ua;
+      c.u0 = std::max(0.0, a - ua);
+      const double uc2 = c.uc * c.uc;
+      // No ray of the octant crosses rows above the diagonal. In the inner columns (u < range / sqrt(2)) the
+      // whole octant is in range, which the tests below find without square roots.
+      const int diagonal = floorInt(c.u1 + vb);
+      // The last row whose square reaches into the disc (a superset is harmless: what lies beyond the range
+      // hides nothing in range), capped at the diagonal.
+      c.scan_top = diagonal;
+      if (v0(diagonal) * v0(diagonal) + c.u0 * c.u0 > range2)
+        c.scan_top = std::min(diagonal, floorInt(std::sqrt(std::max(0.0, range2 - c.u0 * c.u0)) + vb) + 1);
+      // The last row whose centre is in range and in the octant, the first beyond min_range.
+      const auto inRange = [&](int b) { return vc(b) * vc(b) + uc2 <= range2; };
+      int count_top = octant_high + a;
+      if (!inRange(count_top))
+      {
+        count_top = floorInt(std::sqrt(std::max(0.0, range2 - uc2)) - centre_offset);
+        count_top -= !inRange(count_top);
+        count_top += inRange(count_top + 1);
+        count_top = std::min(count_top, octant_high + a);
+      }
+      int count_bottom = octant_low;
+      if (uc2 < min_range2)
+      {
+        const auto beyondMin = [&](int b) { return vc(b) * vc(b) + uc2 >= min_range2; };
+        count_bottom = ceilInt(std::sqrt(std::max(0.0, min_range2 - uc2)) - centre_offset);
+        count_bottom += !beyondMin(count_bottom);
+        count_bottom -= beyondMin(count_bottom - 1);
+        count_bottom = std::max(count_bottom, octant_low);
+      }
+      c.low = count_bottom;
+      c.high = c.uc > 0.0 ? count_top : c.low - 1;
     }
-    int count_bottom = octant_low;
-    if (uc2 < min_range2)
-    {
-      const auto beyondMin = [&](int b) { return vc(b) * vc(b) + uc2 >= min_range2; };
-      count_bottom = ceilInt(std::sqrt(std::max(0.0, min_range2 - uc2)) - centre_offset);
-      count_bottom += !beyondMin(count_bottom);
-      count_bottom -= beyondMin(count_bottom - 1);
-      count_bottom = std::max(count_bottom, octant_low);
-    }
-    c.low = count_bottom;
-    c.high = c.uc > 0.0 ? count_top : c.low - 1;
-  }
+  };
   // Intervals from the octant's v = 0 side (lo = 0) start at row first_zero; the sensor's own cell (row 0 of
   // column 0) is skipped: it never blocks, and the caller counts it.
   const int first_zero = floorInt(vb);
 
+  const int last_column = column_count - 1;
+  const double far_u1 = last_column + 1.0 - ua;
+  const int far_row = floorInt(range * M_SQRT1_2 + vb) + 1;
+
   uint64_t weight = 0;
-  for (int a = 0; a < column_count && !lit->empty(); ++a)
+  // Grow the clear columns of this octant beyond the square around the sensor, a tile at a time: columns 0..n - 1
+  // hold rows 0..n.
+  while (!kList && first_column + kTileCells <= column_count)
   {
+    const int n = first_column + kTileCells;
+    const int i0 = ib * n, i1 = ia * (n - 1), k0 = kb * n, k1 = ka * (n - 1);
+    if (!access.unmarked(std::min(0, std::min(i0, i1)), std::min(0, std::min(k0, k1)), std::max(0, std::max(i0, i1)),
+                         std::max(0, std::max(k0, k1))))
+      break;
+    first_column = n;
+  }
+  for (int a = first_column; a < column_count && !lit->empty(); ++a)
+  {
+    const bool block_start = a % kWeightCheckColumns == 0 || a == first_column;
+    if (block_start)
+      computeColumns(a, std::min(column_count, (a / kWeightCheckColumns + 1) * kWeightCheckColumns));
     const Column& c = (*columns)[static_cast<std::size_t>(a)];
     if (c.u1 <= 0.0)
       continue;  // the sensor on this column's far edge: no ray crosses it
@@ -369,6 +441,18 @@ uint64_t sweepOctant(int octant, const Access& access, double fx, double fy, dou
       {
         last = std::min(scan_top, floorInt(in.hi * u1 + vb));
         ce = std::min(ce, floorInt(in.hi * uc - centre_offset));
+      }
+      // Light whose whole reach holds no weight can only light weightless cells (intervals never interact): it is
+      // dropped. Its reach: the rows from first (below every counted centre of this interval and its offspring; row
+      // 0 included, which column 0 alone skips) to the last that can hold a counted centre (slope at most hi, within
+      // range: v <= range / sqrt(2)), over the columns left, widened to whole tiles. Listing needs every cell.
+      if (!kList && block_start)
+      {
+        const int top = std::min(in.hi < 1.0 ? floorInt(in.hi * far_u1 + vb) : far_row, far_row);
+        const int i0 = ia * a + ib * first, i1 = ia * last_column + ib * top;
+        const int k0 = ka * a + kb * first, k1 = ka * last_column + kb * top;
+        if (access.weightless(std::min(i0, i1), std::min(k0, k1), std::max(i0, i1), std::max(k0, k1)))
+          continue;
       }
       if (a == 0)
       {
@@ -461,6 +545,13 @@ ViewPredictor::ViewPredictor(const ViewPredictorConfig& config, double resolutio
 
 PredictionGrid ViewPredictor::prepare(const PlanningGrid& grid) const
 {
+  PredictionGrid out;
+  prepare(grid, &out);
+  return out;
+}
+
+void ViewPredictor::prepare(const PlanningGrid& grid, PredictionGrid* prepared) const
+{
   if (std::abs(grid.resolution_m - resolution_m_) > 1e-9 * resolution_m_)
     throw std::invalid_argument(
         format("grid resolution %.4f m differs from the predictor's %.4f m", grid.resolution_m, resolution_m_));
@@ -470,7 +561,7 @@ PredictionGrid ViewPredictor::prepare(const PlanningGrid& grid) const
 
   const int f = config_.coarsening;
   const uint8_t outside = static_cast<uint8_t>(f * f);
-  PredictionGrid out;
+  PredictionGrid& out = *prepared;
   out.coarsening = f;
   out.cell_m = cell_m_;
   out.origin_x_m = grid.origin_x_m;
@@ -528,7 +619,53 @@ PredictionGrid ViewPredictor::prepare(const PlanningGrid& grid) const
     }
     load(iy + 2, &rows[iy % 3]);  // the row below iy is no longer needed
   }
-  return out;
+
+  const uint8_t* from = out.cells.data();
+
+  // Which tiles hold weight, and which a blocking or weighted cell: four cells of a row at a time.
+  static_assert(kTileCells == 4, "a tile row is read as one 32-bit word");
+  out.tile = kTileCells;
+  out.tile_columns = (out.width + kTileCells - 1) / kTileCells;
+  out.tile_rows = (out.height + kTileCells - 1) / kTileCells;
+  std::vector<uint8_t> weighted(static_cast<std::size_t>(out.tile_columns) * out.tile_rows, 0);
+  std::vector<uint8_t> marked(weighted.size(), 0);
+  const int whole_tiles = out.width / kTileCells;
+  constexpr uint32_t kWeightBits = 0x01010101u * kWeightMask;
+  for (int y = 0; y < out.height; ++y)
+  {
+    const std::size_t tile_row = static_cast<std::size_t>(y / kTileCells) * out.tile_columns;
+    uint8_t* tiles = weighted.data() + tile_row;
+    uint8_t* marks = marked.data() + tile_row;
+    const uint8_t* row = from + static_cast<std::size_t>(y) * out.width;
+    for (int tx = 0; tx < whole_tiles; ++tx)
+    {
+      uint32_t four;
+      std::memcpy(&four, row + tx * kTileCells, sizeof four);
+      tiles[tx] |= (four & kWeightBits) != 0;
+      marks[tx] |= four != 0;
+    }
+    for (int x = whole_tiles * kTileCells; x < out.width; ++x)
+    {
+      tiles[whole_tiles] |= (row[x] & kWeightMask) != 0;
+      marks[whole_tiles] |= row[x] != 0;
+    }
+  }
+  const std::size_t stride = static_cast<std::size_t>(out.tile_columns) + 1;
+  const auto sumTable = [&](const std::vector<uint8_t>& tiles, std::vector<uint32_t>* table)
+  {
+    table->assign(stride * (out.tile_rows + 1), 0);
+    for (int ty = 0; ty < out.tile_rows; ++ty)
+    {
+      uint32_t run = 0;
+      for (int tx = 0; tx < out.tile_columns; ++tx)
+      {
+        run += tiles[static_cast<std::size_t>(ty) * out.tile_columns + tx];
+        (*table)[(ty + 1) * stride + tx + 1] = (*table)[ty * stride + tx + 1] + run;
+      }
+    }
+  };
+  sumTable(weighted, &out.weighted_tiles);
+  sumTable(marked, &out.marked_tiles);
 }
 
 ViewPredictor::Query ViewPredictor::query(const PredictionGrid& grid, const Pose2D& sensor_pose) const
@@ -537,7 +674,12 @@ ViewPredictor::Query ViewPredictor::query(const PredictionGrid& grid, const Pose
     throw std::invalid_argument("sensor pose must be finite");
   if (grid.coarsening != config_.coarsening || grid.margin != margin_ ||
       std::abs(grid.cell_m - cell_m_) > 1e-9 * cell_m_ ||
-      grid.cells.size() != static_cast<std::size_t>(grid.width) * static_cast<std::size_t>(grid.height))
+      grid.cells.size() != static_cast<std::size_t>(grid.width) * static_cast<std::size_t>(grid.height) ||
+      grid.tile != kTileCells ||
+      grid.tile_columns != (grid.width + kTileCells - 1) / kTileCells ||
+      grid.tile_rows != (grid.height + kTileCells - 1) / kTileCells ||
+      grid.weighted_tiles.size() != (static_cast<std::size_t>(grid.tile_columns) + 1) * (grid.tile_rows + 1) ||
+      grid.marked_tiles.size() != grid.weighted_tiles.size())
     throw std::invalid_argument("prediction grid was not prepared by this predictor's configuration");
 
   const double u = (sensor_pose.x_m - grid.origin_x_m) / cell_m_ + margin_;
@@ -589,11 +731,14 @@ uint64_t ViewPredictor::sweep(const PredictionGrid& grid, const Query& q, std::v
       if (kList)
         list->emplace_back(0, 0);
     }
+    // Columns whose cells all lie within the clear square around the sensor neither shadow nor count: the sweeps
+    // start beyond them (column a holds cells up to a + 1 away along either axis). Listing needs every cell.
+    const int first_column = kList ? 0 : std::max(0, access.clearReach(margin_));
     for (int octant = 0; octant < 8; ++octant)
     {
       initialLight(octant, full_circle_, q.wedge_start_rad, width_rad, &lit);
-      weight +=
-          sweepOctant<kList>(octant, access, q.fx, q.fy, range_cells_, min_range_cells, &lit, &next, &columns, list);
+      weight += sweepOctant<kList>(octant, access, first_column, q.fx, q.fy, range_cells_, min_range_cells, &lit,
+                                   &next, &columns, list);
     }
     return weight;
   };
@@ -601,7 +746,9 @@ uint64_t ViewPredictor::sweep(const PredictionGrid& grid, const Query& q, std::v
   switch (q.where)
   {
     case Query::Where::kInside:
-      return run(DirectAccess{grid.cells.data() + static_cast<std::size_t>(q.cy) * grid.width + q.cx, grid.width});
+      return run(DirectAccess{grid.cells.data() + static_cast<std::size_t>(q.cy) * grid.width + q.cx,
+                              grid.width, grid.weighted_tiles.data(), grid.marked_tiles.data(), grid.tile_columns + 1,
+                              q.cx, q.cy});
     case Query::Where::kEdge:
       return run(CheckedAccess{grid.cells.data(), grid.width, grid.height, q.cx, q.cy, outside});
     case Query::Where::kOff:

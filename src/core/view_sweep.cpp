@@ -48,6 +48,8 @@ std::string ViewSweepConfig::validate(const JointLimits& pan, const JointLimits&
     return "settle_time_s must be within [0, 60)";
   if (clouds_per_view < 1)
     return "clouds_per_view must be at least 1";
+  if (empty_view_frames < 1)
+    return "empty_view_frames must be at least 1";
   if (!(view_timeout_s > 0.0) || !std::isfinite(view_timeout_s))
     return "view_timeout_s must be positive and finite";
   if (!(tf_timeout_s > 0.0) || !std::isfinite(tf_timeout_s))

@@ -60,7 +60,8 @@ private:
     kSucceeded,
     kAborted,
     kCancelled,  // the exploration was cancelled (preempted) meanwhile
-    kTimedOut
+    kTimedOut,
+    kLegEnded  // a drive stopped after max_leg_m to localize
   };
 
   void onInit() override
@@ -75,12 +76,20 @@ private:
     pnh.param("navigation_timeout_s", navigation_timeout_s_, navigation_timeout_s_);
     pnh.param("blacklist_radius_m", blacklist_radius_m_, blacklist_radius_m_);
     pnh.param("max_consecutive_aborts", max_consecutive_aborts_, max_consecutive_aborts_);
+    pnh.param("server_timeout_s", server_timeout_s_, server_timeout_s_);
+    pnh.param("max_leg_m", max_leg_m_, max_leg_m_);
+    pnh.param("leg_stop_pan_rad", leg_stop_pan_rad_, leg_stop_pan_rad_);
+    pnh.param("leg_stop_pan_step_rad", leg_stop_pan_step_rad_, leg_stop_pan_step_rad_);
+    pnh.param("leg_stop_tilt_rad", leg_stop_tilt_rad_, leg_stop_tilt_rad_);
     const std::string reason = navigation_config_.validate();
     if (!reason.empty() || map_frame_.empty() || base_frame_.empty() || !(view_timeout_s_ > 0.0) ||
-        !(navigation_timeout_s_ > 0.0) || !(blacklist_radius_m_ > 0.0) || max_consecutive_aborts_ < 1)
+        !(navigation_timeout_s_ > 0.0) || !(server_timeout_s_ > 0.0) || !(blacklist_radius_m_ > 0.0) ||
+        max_consecutive_aborts_ < 1 || !(max_leg_m_ >= 0.0) || !std::isfinite(max_leg_m_) ||
+        !(leg_stop_pan_rad_ >= 0.0) || !(leg_stop_pan_step_rad_ > 0.0) || !std::isfinite(leg_stop_tilt_rad_))
     {
       NODELET_FATAL("exploration not started: invalid parameters (%s; timeouts, blacklist_radius_m and "
-                    "max_consecutive_aborts must be positive, frames non-empty)",
+                    "max_consecutive_aborts must be positive, frames non-empty, max_leg_m and leg_stop_pan_rad >= 0, "
+                    "leg_stop_pan_step_rad > 0)",
                     reason.empty() ? "footprint ok" : reason.c_str());
       return;
     }
@@ -174,10 +183,18 @@ private:
   }
 
   /// Takes one view and waits for its registration report.
-  Outcome scan(RegistrationReport::ConstPtr* report, std::string* error)
+  Outcome scan(RegistrationReport::ConstPtr* report, std::string* error, bool leg_stop = false)
   {
-    publishState("scanning");
-    acquire_->sendGoal(AcquireViewGoal());
+    publishState(leg_stop ? "localizing" : "scanning");
+    AcquireViewGoal sweep;  // zero: the acquisition's full default sweep
+    if (leg_stop)
+    {
+      sweep.pan_min_rad = -leg_stop_pan_rad_;
+      sweep.pan_max_rad = leg_stop_pan_rad_;
+      sweep.pan_step_rad = leg_stop_pan_step_rad_;
+      sweep.tilt_rad = leg_stop_tilt_rad_;
+    }
+    acquire_->sendGoal(sweep);
     const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(view_timeout_s_);
     while (!acquire_->waitForResult(ros::Duration(0.1)))
     {
@@ -208,12 +225,15 @@ private:
       return Outcome::kTimedOut;
     }
     *report = reports_.at(stamp);
+    driven_since_scan_m_ = 0.0;
     return Outcome::kSucceeded;
   }
 
-  /// Drives to pose through move_base, counting the path; cancels on preemption, holds while paused.
+  /// Drives to pose through move_base, counting the path; cancels on preemption, holds while paused. Stops
+  /// (kLegEnded) once max_leg_m was driven since the last scan: odometry drifts between registrations.
   Outcome navigate(const Pose2D& goal_pose, ExplorationProgress* progress, std::string* error)
   {
+    std::optional<Pose2D> last = robotPose();
     move_base_msgs::MoveBaseGoal goal;
     goal.target_pose.header.frame_id = map_frame_;
     goal.target_pose.header.stamp = ros::Time::now();
@@ -224,7 +244,19 @@ private:
     while (!move_base_->waitForResult(ros::Duration(0.1)))
     {
       if (const std::optional<Pose2D> pose = robotPose())
+      {
         progress->addPosition(Eigen::Vector2d(pose->x_m, pose->y_m));
+        if (last)
+          driven_since_scan_m_ += std::hypot(pose->x_m - last->x_m, pose->y_m - last->y_m);
+        last = pose;
+        if (max_leg_m_ > 0.0 && driven_since_scan_m_ > max_leg_m_ &&
+            std::hypot(goal_pose.x_m - pose->x_m, goal_pose.y_m - pose->y_m) > 0.5 * max_leg_m_)
+        {
+          move_base_->cancelGoal();
+          move_base_->waitForResult(ros::Duration(2.0));
+          return Outcome::kLegEnded;
+        }
+      }
       feedback_.path_length_m = progress->pathLengthM();
       if (server_->isPreemptRequested() || shutting_down_)
       {
@@ -254,6 +286,51 @@ private:
     return Outcome::kAborted;
   }
 
+  /// A short forward sweep on a long drive: its local map is registered and mapped as a view's, but it is no
+  /// planned view (not counted, not blacklisted). Sets localization_only when the registration was rejected;
+  /// returns how the exploration ends when the sweep could not be taken.
+  std::optional<ExplorationEnd> stopOnTheWay(bool* localization_only, std::string* error)
+  {
+    RegistrationReport::ConstPtr report;
+    const Outcome scanned = scan(&report, error, true);
+    if (scanned == Outcome::kCancelled)
+      return ExplorationEnd::kCancelled;
+    if (scanned != Outcome::kSucceeded)
+      return ExplorationEnd::kFailed;
+    feedback_.localization_stops = ++localization_stops_;
+    *localization_only = !report->accepted;
+    NODELET_INFO("localization stop %u: %s", localization_stops_,
+                 report->accepted ? "registered" : ("not registered: " + report->reason).c_str());
+    return std::nullopt;
+  }
+
+  /// Waits for acquire_view, move_base and planner/plan, warning every few seconds while one is missing (a
+  /// real robot's move_base may come up after us). On a time-out `missing` names the absent ones.
+  Outcome waitForServers(std::string* missing)
+  {
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(server_timeout_s_);
+    while (true)
+    {
+      missing->clear();
+      const auto note = [&](bool up, const char* name) {
+        if (!up)
+          *missing += std::string(missing->empty() ? "" : ", ") + name;
+      };
+      note(acquire_->isServerConnected(), "acquire_view");
+      note(move_base_->isServerConnected(), "move_base");
+      note(plan_client_.exists(), "planner/plan");
+      if (missing->empty())
+        return Outcome::kSucceeded;
+      if (server_->isPreemptRequested() || shutting_down_ || !ros::ok())
+        return Outcome::kCancelled;
+      if (ros::WallTime::now() > deadline)
+        return Outcome::kTimedOut;
+      NODELET_WARN_THROTTLE(5.0, "waiting for %s (at most %.0f s, server_timeout_s)", missing->c_str(),
+                            server_timeout_s_);
+      ros::WallDuration(0.2).sleep();
+    }
+  }
+
   /// True when the target's cell is known-empty with room for the robot and reachable from the robot.
   bool targetReachable(const Eigen::Vector2d& target, const Pose2D& robot)
   {
@@ -278,8 +355,9 @@ private:
     result.message = toString(end) + (message.empty() ? "" : ": " + message);
     result.views = progress.views();
     result.path_length_m = progress.pathLengthM();
-    NODELET_INFO("exploration ended: %s after %u views and %.2f m", result.message.c_str(), result.views,
-                 result.path_length_m);
+    result.localization_stops = localization_stops_;
+    NODELET_INFO("exploration ended: %s after %u views (and %u localization stops) and %.2f m",
+                 result.message.c_str(), result.views, result.localization_stops, result.path_length_m);
     publishState("idle");
     if (end == ExplorationEnd::kCancelled)
       server_->setPreempted(result, result.message);
@@ -293,6 +371,8 @@ private:
   {
     paused_ = false;
     feedback_ = ExploreFeedback();
+    localization_stops_ = 0;
+    driven_since_scan_m_ = 0.0;
     ExplorationBudgets budgets;
     budgets.max_views = goal->max_views;
     budgets.max_path_length_m = goal->max_path_length_m;
@@ -320,10 +400,17 @@ private:
       finish(ExplorationEnd::kFailed, "the target or the boundary is not finite", progress);
       return;
     }
-    if (!acquire_->waitForServer(ros::Duration(5.0)) || !move_base_->waitForServer(ros::Duration(5.0)) ||
-        !plan_client_.waitForExistence(ros::Duration(5.0)))
+    std::string missing;
+    const Outcome servers = waitForServers(&missing);
+    if (servers == Outcome::kCancelled)
     {
-      finish(ExplorationEnd::kFailed, "acquire_view, move_base or planner/plan is not available", progress);
+      finish(ExplorationEnd::kCancelled, "", progress);
+      return;
+    }
+    if (servers != Outcome::kSucceeded)
+    {
+      finish(ExplorationEnd::kFailed,
+             missing + " not available after " + std::to_string(static_cast<int>(server_timeout_s_)) + " s", progress);
       return;
     }
     const std::optional<Pose2D> start = robotPose();
@@ -342,7 +429,15 @@ private:
       {
         publishState("returning home");
         std::string error;
-        if (navigate(*start, &progress, &error) == Outcome::kCancelled)
+        Outcome home = Outcome::kLegEnded;
+        bool localization_only = false;
+        while (home == Outcome::kLegEnded)
+        {
+          home = navigate(*start, &progress, &error);
+          if (home == Outcome::kLegEnded && stopOnTheWay(&localization_only, &error))
+            break;
+        }
+        if (home == Outcome::kCancelled)
           why = ExplorationEnd::kCancelled;
         else if (!error.empty())
           NODELET_WARN("could not return home: %s", error.c_str());
@@ -361,7 +456,14 @@ private:
       {
         RegistrationReport::ConstPtr report;
         std::string error;
-        const Outcome scanned = scan(&report, &error);
+        Outcome scanned = scan(&report, &error);
+        // A sweep can fail once for a passing cause (a transform late on a loaded machine): try again.
+        for (int retry = 1; retry <= kViewRetries && scanned != Outcome::kSucceeded && scanned != Outcome::kCancelled;
+             ++retry)
+        {
+          NODELET_WARN("view failed (%s): trying again (%d of %d)", error.c_str(), retry, kViewRetries);
+          scanned = scan(&report, &error);
+        }
         if (scanned == Outcome::kCancelled)
           return end(ExplorationEnd::kCancelled, "");
         if (scanned != Outcome::kSucceeded)
@@ -403,6 +505,13 @@ private:
           return end(ExplorationEnd::kCancelled, "");
         if (reached == Outcome::kSucceeded)
           return end(ExplorationEnd::kTargetReached, "");
+        if (reached == Outcome::kLegEnded)
+        {
+          if (const std::optional<ExplorationEnd> ended = stopOnTheWay(&localization_only, &error))
+            return end(*ended, *ended == ExplorationEnd::kFailed ? error : "");
+          scan_here = false;
+          continue;
+        }
         NODELET_WARN("the target is known but navigation failed (%s): exploring on", error.c_str());
         progress.blacklist(*target);
       }
@@ -459,6 +568,14 @@ private:
       const Outcome driven = navigate(*view, &progress, &error);
       if (driven == Outcome::kCancelled)
         return end(ExplorationEnd::kCancelled, "");
+      if (driven == Outcome::kLegEnded)
+      {
+        // Localized on the way: plan again from here, with what this stop mapped.
+        if (const std::optional<ExplorationEnd> ended = stopOnTheWay(&localization_only, &error))
+          return end(*ended, *ended == ExplorationEnd::kFailed ? error : "");
+        scan_here = false;
+        continue;
+      }
       if (driven != Outcome::kSucceeded)
       {
         // Aborted (not preempted): never again, and the next best without a new view.
@@ -480,6 +597,15 @@ private:
   GridNavigatorConfig navigation_config_;
   double view_timeout_s_ = 120.0;
   double navigation_timeout_s_ = 300.0;
+  static constexpr int kViewRetries = 2;
+  double server_timeout_s_ = 60.0;  // wall time
+  double max_leg_m_ = 1.2;
+  double leg_stop_pan_rad_ = 0.6;
+  double leg_stop_pan_step_rad_ = 0.6;
+  double leg_stop_tilt_rad_ = 0.35;
+  // The mission's (execute thread only).
+  double driven_since_scan_m_ = 0.0;
+  std::uint32_t localization_stops_ = 0;
   double blacklist_radius_m_ = 0.5;
   int max_consecutive_aborts_ = 5;
 

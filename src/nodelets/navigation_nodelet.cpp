@@ -7,10 +7,12 @@
 // diagnostics timer) is on the nodelet's single-threaded queue (getNodeHandle), so they never run at once and
 // the goal state below needs no lock. Planning runs on planner_thread_ so a large map never stalls the control
 // loop; it sees only plan_mutex_-guarded requests and results, and immutable grid snapshots.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -174,6 +176,8 @@ private:
       pnh.param("pose_timeout_s", pose_timeout_s_, pose_timeout_s_);
       pnh.param("tf_timeout_s", tf_timeout_s_, tf_timeout_s_);
       pnh.param("contact_topic", contact_topic_, contact_topic_);
+      pnh.param("backoff_distance_m", backoff_distance_m_, backoff_distance_m_);
+      pnh.param("backoff_speed_mps", backoff_speed_mps_, backoff_speed_mps_);
       double max_map_cells = static_cast<double>(max_map_cells_);
       pnh.param("max_map_cells", max_map_cells, max_map_cells);
       if (!(control_rate_hz_ >= 1.0 && control_rate_hz_ <= 100.0))
@@ -187,6 +191,9 @@ private:
       requirePositive("progress_angle_rad", progress_angle_rad_);
       requirePositive("pose_timeout_s", pose_timeout_s_);
       requirePositive("tf_timeout_s", tf_timeout_s_);
+      requirePositive("backoff_speed_mps", backoff_speed_mps_);
+      if (!(std::isfinite(backoff_distance_m_) && backoff_distance_m_ >= 0.0 && backoff_distance_m_ <= 1.0))
+        throw std::invalid_argument("~backoff_distance_m must be within [0 (no back-off), 1]");
       if (!(max_map_cells >= 1.0))
         throw std::invalid_argument("~max_map_cells must be at least 1");
       max_map_cells_ = static_cast<std::size_t>(max_map_cells);
@@ -259,10 +266,66 @@ private:
   {
     const bool rising = msg->data && !contact_;
     contact_ = msg->data;
-    if (rising)
-      ++contacts_;
-    if (rising && active_)
+    if (!rising)
+      return;
+    ++contacts_;
+    if (active_)
       finish(Outcome::kAborted, "blocked: the base touched an obstacle ('" + contact_sub_.getTopic() + "')");
+    // Back away from what was hit, so that the next goal does not start pressed against it: along the
+    // direction away from the nearest occupied cell (turning first when the base lies across it), else against
+    // the last drive direction (a round base touches only while translating). A second touch ends it.
+    const ros::Time now = ros::Time::now();
+    const bool backing_off = !backoff_until_.isZero() || backoff_turn_until_ > now;
+    backoff_until_ = ros::Time();
+    backoff_turn_until_ = ros::Time();
+    if (backing_off || backoff_distance_m_ <= 0.0)
+    {
+      publishStop();
+      return;
+    }
+    backoff_mps_ = last_linear_mps_ > 0.0 ? -backoff_speed_mps_ : backoff_speed_mps_;
+    std::string error;
+    const std::optional<Pose2D> pose = robotPose(now, &error);
+    const std::optional<double> away = pose ? awayFromObstacles(*pose) : std::nullopt;
+    if (away)
+    {
+      const double cos_off = std::cos(*away - pose->yaw_rad);
+      backoff_mps_ = cos_off >= 0.0 ? backoff_speed_mps_ : -backoff_speed_mps_;
+      backoff_yaw_ = cos_off >= 0.0 ? *away : *away + M_PI;
+      if (std::abs(cos_off) < std::cos(kBackoffAlignRad))
+        backoff_turn_until_ = now + ros::Duration(kBackoffTurnTimeoutS);
+    }
+    if (backoff_turn_until_.isZero())
+      backoff_until_ = now + ros::Duration(backoff_distance_m_ / backoff_speed_mps_);
+    NODELET_WARN("backing off %.2f m from the contact%s", backoff_distance_m_,
+                 away ? ", away from the nearest occupied cell" : "");
+  }
+
+  // Heading from the nearest occupied cell within kBackoffSearchM to the robot; none when there is none.
+  std::optional<double> awayFromObstacles(const Pose2D& pose) const
+  {
+    if (!grid_)
+      return std::nullopt;
+    const PlanningGrid& g = *grid_;
+    int cx = 0, cy = 0;
+    g.cellOf(pose.x_m, pose.y_m, &cx, &cy);
+    const int reach = static_cast<int>(std::ceil(kBackoffSearchM / g.resolution_m));
+    double best = std::numeric_limits<double>::infinity();
+    std::optional<double> away;
+    for (int iy = cy - reach; iy <= cy + reach; ++iy)
+      for (int ix = cx - reach; ix <= cx + reach; ++ix)
+      {
+        if (!g.occupied(ix, iy))
+          continue;
+        const double dx = pose.x_m - g.centreX(ix), dy = pose.y_m - g.centreY(iy);
+        const double d = std::hypot(dx, dy);
+        if (d < best && d > 1e-9)
+        {
+          best = d;
+          away = std::atan2(dy, dx);
+        }
+      }
+    return best <= kBackoffSearchM ? away : std::nullopt;
   }
 
   // ---- goals ----
@@ -393,7 +456,47 @@ private:
 
   void publishStop()
   {
+    last_linear_mps_ = 0.0;
     cmd_pub_.publish(boost::make_shared<geometry_msgs::Twist>());
+  }
+
+  // True while backing off from a contact (a goal waits meanwhile, its progress clock held).
+  bool backOff(const ros::Time& now)
+  {
+    if (!backoff_turn_until_.isZero())
+    {
+      std::string error;
+      const std::optional<Pose2D> pose = robotPose(now, &error);
+      const double off = pose ? std::remainder(backoff_yaw_ - pose->yaw_rad, 2.0 * M_PI) : 0.0;
+      if (!pose || std::abs(off) < kBackoffAlignRad || now >= backoff_turn_until_ ||
+          now < backoff_turn_until_ - ros::Duration(kBackoffTurnTimeoutS))
+      {
+        backoff_turn_until_ = ros::Time();  // aligned, timed out or the clock jumped: now the straight part
+        backoff_until_ = now + ros::Duration(backoff_distance_m_ / backoff_speed_mps_);
+      }
+      else
+      {
+        auto twist = boost::make_shared<geometry_msgs::Twist>();
+        const double max_rps = follower_->config().max_angular_rps;
+        twist->angular.z = std::clamp(2.0 * off, -max_rps, max_rps);
+        cmd_pub_.publish(twist);
+        progress_time_ = last_pose_time_ = now;
+        return true;
+      }
+    }
+    if (backoff_until_.isZero())
+      return false;
+    if (now >= backoff_until_ || now < backoff_until_ - ros::Duration(backoff_distance_m_ / backoff_speed_mps_))
+    {
+      backoff_until_ = ros::Time();  // done, or the clock jumped back
+      publishStop();
+      return false;
+    }
+    auto twist = boost::make_shared<geometry_msgs::Twist>();
+    twist->linear.x = backoff_mps_;
+    cmd_pub_.publish(twist);
+    progress_time_ = last_pose_time_ = now;
+    return true;
   }
 
   std::optional<Pose2D> robotPose(const ros::Time& now, std::string* error)
@@ -421,9 +524,9 @@ private:
 
   void control(const ros::TimerEvent&)
   {
-    if (!active_)
-      return;
     const ros::Time now = ros::Time::now();
+    if (backOff(now) || !active_)
+      return;
     if (now < last_control_)
     {
       finish(Outcome::kAborted, fmt("time went backwards from %.3f to %.3f s", last_control_.toSec(), now.toSec()));
@@ -466,7 +569,7 @@ private:
       return;
     }
     auto twist = boost::make_shared<geometry_msgs::Twist>();
-    twist->linear.x = cmd.linear_mps;
+    twist->linear.x = last_linear_mps_ = cmd.linear_mps;
     twist->angular.z = cmd.angular_rps;
     cmd_pub_.publish(twist);
 
@@ -645,6 +748,8 @@ private:
   double progress_angle_rad_ = 0.2;
   double pose_timeout_s_ = 1.0;
   double tf_timeout_s_ = 0.2;
+  double backoff_distance_m_ = 0.1;
+  double backoff_speed_mps_ = 0.1;
   std::size_t max_map_cells_ = 25000000;  // 5000 x 5000: 250 m square at 5 cm
 
   tf2_ros::Buffer tf_buffer_;
@@ -662,6 +767,14 @@ private:
   std::uint64_t map_version_ = 0, planned_map_version_ = 0;
   bool contact_ = false;
   bool active_ = false;
+  double last_linear_mps_ = 0.0;  // last commanded forward speed, for the back-off direction
+  ros::Time backoff_until_;       // end of the straight part of a back-off; zero: none
+  ros::Time backoff_turn_until_;  // deadline of its turn first; zero: none
+  double backoff_yaw_ = 0.0;
+  double backoff_mps_ = 0.0;
+  static constexpr double kBackoffSearchM = 0.5;      // nearest occupied cell searched within [m]
+  static constexpr double kBackoffAlignRad = 0.35;    // turn first when the way out lies further off the axis
+  static constexpr double kBackoffTurnTimeoutS = 5.0;
   std::uint64_t goal_id_ = 0;
   Pose2D goal_;
   ros::Time goal_start_, last_pose_time_, last_plan_ok_, progress_time_, last_control_, next_plan_;

@@ -1,6 +1,7 @@
 // View acquisition nodelet: the AcquireView action. At a standstill the head pans through a range in steps;
 // the filtered cloud of every view, moved by its tf at its stamp, goes into one LocalMap in the odom frame.
 // Works with any head that follows Float64 joint commands and publishes joint_states.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/Float64.h>
@@ -110,6 +112,7 @@ private:
       pnh.param("settle_time_s", c.settle_time_s, c.settle_time_s);
       pnh.param("clouds_per_view", c.clouds_per_view, c.clouds_per_view);
       pnh.param("view_timeout_s", c.view_timeout_s, c.view_timeout_s);
+      pnh.param("empty_view_frames", c.empty_view_frames, c.empty_view_frames);
       pnh.param("tf_timeout_s", c.tf_timeout_s, c.tf_timeout_s);
       pnh.param("return_pan_rad", c.return_pan_rad, c.return_pan_rad);
       pnh.param("max_base_motion_m", c.max_base_motion_m, c.max_base_motion_m);
@@ -192,6 +195,16 @@ private:
     cv_.notify_all();
   }
 
+  // Camera frames taken during a sweep: frames without a cloud tell an empty view from a dead chain.
+  void frameCallback(const sensor_msgs::CameraInfo::ConstPtr& msg)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    frame_stamps_.push_back(msg->header.stamp);
+    if (frame_stamps_.size() > static_cast<std::size_t>(config_.empty_view_frames) + 2)
+      frame_stamps_.pop_front();
+    cv_.notify_all();
+  }
+
   void cloudCallback(const Cloud::ConstPtr& msg)
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -229,6 +242,7 @@ private:
       preempted = e.preempted;
     }
     cloud_sub_.shutdown();  // the sensing chain idles between sweeps
+    frame_sub_.shutdown();
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     {
       std::lock_guard<std::mutex> lock(stats_mutex_);
@@ -273,9 +287,13 @@ private:
     {
       std::lock_guard<std::mutex> lock(mutex_);
       clouds_.clear();
+      frame_stamps_.clear();
     }
     cloud_sub_ = getNodeHandle().subscribe("trinocular/points_filtered", config_.clouds_per_view + 2,
                                            &ViewAcquisitionNodelet::cloudCallback, this);
+    frame_sub_ = getNodeHandle().subscribe("trinocular/left/camera_info", config_.empty_view_frames + 2,
+                                           &ViewAcquisitionNodelet::frameCallback, this);
+    std::size_t empty_views = 0;
     std::unique_ptr<LocalMapAssembler> assembler;
     Eigen::Isometry3d T_odom_local = Eigen::Isometry3d::Identity();
     ros::Time capture_stamp;
@@ -285,8 +303,8 @@ private:
       const std::size_t points_before = assembler ? assembler->points() : 0;
       for (int c = 0; c < config_.clouds_per_view; ++c)
       {
-        const Cloud::ConstPtr cloud = nextCloud(settled, plan[v]);
-        const ros::Time& stamp = cloud->header.stamp;
+        const Capture capture = nextCapture(settled, plan[v]);
+        const ros::Time& stamp = capture.stamp;
         const Eigen::Isometry3d T_odom_base = lookup(base_frame_, stamp);
         if (!assembler)
         {
@@ -302,11 +320,19 @@ private:
               false);
         if (c == 0)
           assembler->beginView(lookup(sensor_frame_, stamp).translation());
-        if (cloud->width * cloud->height > 0)
+        if (!capture.cloud)
+        {
+          ++empty_views;
+          NODELET_WARN_THROTTLE(5.0, "view at pan %.3f rad: no cloud after %d camera frames, an empty view "
+                                     "(nothing within the sensor's range?)",
+                                plan[v], config_.empty_view_frames);
+          break;
+        }
+        if (capture.cloud->width * capture.cloud->height > 0)
         {
           pcl::PointCloud<StripePointXYZ> points;
-          fromMsg(*cloud, &points);
-          assembler->addCloud(points, lookup(cloud->header.frame_id, stamp));
+          fromMsg(*capture.cloud, &points);
+          assembler->addCloud(points, lookup(capture.cloud->header.frame_id, stamp));
         }
       }
       AcquireViewFeedback feedback;
@@ -317,6 +343,7 @@ private:
       server_->publishFeedback(feedback);
     }
     cloud_sub_.shutdown();
+    frame_sub_.shutdown();
 
     auto local_map = boost::make_shared<LocalMap>();
     toMsg(assembler->frames(), local_map.get());
@@ -335,6 +362,8 @@ private:
     result->message = std::to_string(result->points) + " points in " + std::to_string(result->views) + " views";
     if (result->points == 0)
       result->message += " (every view was empty: nothing within the sensor's range)";
+    else if (empty_views > 0)
+      result->message += " (" + std::to_string(empty_views) + " without a cloud)";
     if (assembler->nonFinite() > 0)
       result->message += ", " + std::to_string(assembler->nonFinite()) + " non-finite points dropped";
 
@@ -417,8 +446,16 @@ private:
     }
   }
 
-  // The next valid cloud stamped after `after`; invalid clouds are dropped with a diagnostic.
-  Cloud::ConstPtr nextCloud(const ros::Time& after, double pan)
+  /// A cloud for a view, or none (an empty view) at the stamp of the frame that decided it.
+  struct Capture
+  {
+    Cloud::ConstPtr cloud;
+    ros::Time stamp;
+  };
+
+  // The next valid cloud stamped after `after`, or none once empty_view_frames camera frames stamped after it
+  // passed without one; invalid clouds are dropped with a diagnostic.
+  Capture nextCapture(const ros::Time& after, double pan)
   {
     std::unique_lock<std::mutex> lock(mutex_);
     WaitDeadline until = deadline(config_.view_timeout_s);
@@ -440,9 +477,13 @@ private:
         if (cloud->header.stamp > after)
         {
           health_.accept();
-          return cloud;
+          return Capture{ cloud, cloud->header.stamp };
         }
       }
+      const auto frames_after = std::count_if(frame_stamps_.begin(), frame_stamps_.end(),
+                                              [&](const ros::Time& stamp) { return stamp > after; });
+      if (frames_after >= config_.empty_view_frames)
+        return Capture{ nullptr, frame_stamps_.back() };
       checkRunning();
       if (expired(&until))
         throw SweepStopped(
@@ -503,15 +544,16 @@ private:
   std::string odom_frame_ = "odom", base_frame_ = "base_link", sensor_frame_ = "left_camera_optical_frame";
   std::size_t max_points_ = 2000000;
 
-  // Threading: joint_states and cloud callbacks (manager threads) only append to head_samples_ / clouds_
-  // under mutex_ and notify cv_; the execute callback (actionlib's thread) consumes them and alone touches
-  // last_now_ and cloud_sub_. stats_mutex_ guards the counters read by the diagnostics timer.
+  // Threading: joint_states, cloud and camera_info callbacks (manager threads) only append to head_samples_ /
+  // clouds_ / frame_stamps_ under mutex_ and notify cv_; the execute callback (actionlib's thread) consumes
+  // them and alone touches last_now_, cloud_sub_ and frame_sub_. stats_mutex_ guards the counters read by the diagnostics timer.
   std::mutex mutex_;
   std::condition_variable cv_;
   HeadSample head_;
   bool have_pan_ = false, have_tilt_ = false;
   std::deque<std::pair<ros::Time, HeadSample>> head_samples_;
   std::deque<Cloud::ConstPtr> clouds_;
+  std::deque<ros::Time> frame_stamps_;
   ros::Time last_now_;
   std::atomic<bool> stopping_{false};
 
@@ -524,7 +566,7 @@ private:
 
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  ros::Subscriber joint_sub_, cloud_sub_;
+  ros::Subscriber joint_sub_, cloud_sub_, frame_sub_;
   ros::Publisher pan_pub_, tilt_pub_, local_map_pub_, local_map_cloud_pub_;
   std::unique_ptr<actionlib::SimpleActionServer<AcquireViewAction>> server_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;

@@ -63,7 +63,18 @@ PlanningGrid room(int width, int height)
   return grid;
 }
 
-GridNavigator navigatorOn(const PlanningGrid& grid, const GridNavigatorConfig& config = GridNavigatorConfig())
+/// The hand-made grids below are laid out for a robot 0.5 m across (0.25 m radius, 0.05 m clearance), not
+/// for whatever the package's default robot is.
+GridNavigatorConfig testConfig()
+{
+  GridNavigatorConfig config;
+  config.robot_radius_m = 0.25;
+  config.clearance_m = 0.05;
+  config.start_escape_radius_m = 0.30;
+  return config;
+}
+
+GridNavigator navigatorOn(const PlanningGrid& grid, const GridNavigatorConfig& config = testConfig())
 {
   GridNavigator nav(config);
   nav.setMap(grid);
@@ -398,7 +409,7 @@ TEST(GridNavigator, LShapedRouteLengthWithinThreePercent)
 TEST(GridNavigator, StartWithUnseenFootprintCanLeave)
 {
   const Eigen::Vector2d robot(1.0, 1.5), goal(3.0, 1.5);
-  const double r = GridNavigatorConfig().robot_radius_m;
+  const double r = testConfig().robot_radius_m;
   // Within 2 robot radii of the start and not occupied: the most the start rule may use.
   const auto near_start_or_valid = [&](const GridNavigator& nav)
   {
@@ -473,7 +484,7 @@ TEST(GridNavigator, StartNearWallEscapesButNotThroughIt)
   EXPECT_EQ(other.rejection, "unreachable");
 
   // With a smaller escape radius the robot is stuck: the valid cells begin 0.25 m from it.
-  GridNavigatorConfig tight;
+  GridNavigatorConfig tight = testConfig();
   tight.start_escape_radius_m = 0.1;
   GridNavigator stuck = navigatorOn(g, tight);
   ASSERT_TRUE(stuck.setRobot(robot));
@@ -587,7 +598,7 @@ TEST(GridNavigator, FootprintMayOverhangUnseenWhenAllowed)
   // Known-empty floor x < 2 m, unseen beyond, no walls.
   PlanningGrid g = makeGrid(80, 60, kUnseen);
   fillCells(&g, 0, 0, 40, 60, kEmpty);
-  GridNavigatorConfig overhang;
+  GridNavigatorConfig overhang = testConfig();
   overhang.unseen_is_obstacle = false;
   const GridNavigator strict = navigatorOn(g), lax = navigatorOn(g, overhang);
   EXPECT_FALSE(strict.validAt(1.9, 1.5));
@@ -889,6 +900,55 @@ TEST(GridNavigator, ConcurrentPositioningAgrees)
     thread.join();
   for (int t = 0; t < 4; ++t)
     EXPECT_EQ(got[t], want) << "thread " << t;
+}
+
+// setRobot() reuses the memory of the last pose's paths unless a copy shares it: the lengths must be those of a fresh
+// navigator, and a copy keeps the lengths of its own pose.
+TEST(GridNavigator, ANewRobotPoseGivesWhatAFreshNavigatorGives)
+{
+  std::mt19937 rng(8);
+  const PlanningGrid g = clutteredRoom(160, 140, kRes, &rng, 1000);
+  std::vector<Pose2D> candidates;
+  std::uniform_real_distribution<double> x(g.origin_x_m, g.origin_x_m + 8.0), y(g.origin_y_m, g.origin_y_m + 7.0);
+  for (int k = 0; k < 200; ++k)
+    candidates.push_back(pose(x(rng), y(rng), 0.3 * k));
+  // Three valid robot positions at least 2 m apart.
+  const GridNavigator map_only = navigatorOn(g);
+  std::vector<Eigen::Vector2d> robots;
+  for (int ix = 0; ix < g.width && robots.size() < 3; ix += 7)
+    for (int iy = 0; iy < g.height && robots.size() < 3; iy += 11)
+    {
+      const Eigen::Vector2d at(g.centreX(ix), g.centreY(iy));
+      if (map_only.validCell(ix, iy) && (robots.empty() || (robots.back() - at).norm() > 2.0))
+        robots.push_back(at);
+    }
+  ASSERT_EQ(robots.size(), 3u);
+  const auto lengths = [&](const GridNavigator& nav)
+  {
+    std::vector<double> out;
+    for (const Pose2D& c : candidates)
+      out.push_back(nav.checkPositioning(c).path_length_m);
+    return out;
+  };
+  const auto fresh = [&](const Eigen::Vector2d& robot)
+  {
+    GridNavigator nav = navigatorOn(g);
+    nav.setRobot(robot);
+    return lengths(nav);
+  };
+  const std::vector<double> want0 = fresh(robots[0]), want1 = fresh(robots[1]), want2 = fresh(robots[2]);
+  ASSERT_NE(want0, want1);
+  EXPECT_GT(std::count_if(want0.begin(), want0.end(), [](double l) { return std::isfinite(l); }), 50);
+
+  GridNavigator nav = navigatorOn(g);
+  nav.setRobot(robots[0]);
+  EXPECT_EQ(lengths(nav), want0);
+  nav.setRobot(robots[1]);  // the memory of robots[0]'s paths is reused
+  EXPECT_EQ(lengths(nav), want1);
+  const GridNavigator copy = nav;  // shares that memory
+  nav.setRobot(robots[2]);
+  EXPECT_EQ(lengths(nav), want2);
+  EXPECT_EQ(lengths(copy), want1);
 }
 
 }  // namespace

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -113,6 +114,75 @@ TEST(LocalMap, ObstaclePointsOfASurfaceOnACellBorderLieOnIt)
   }
   std::printf("cell border: mean |x - 1| of the cells' points %.2f mm\n", 1e3 * mean_offset_m);
   EXPECT_LT(mean_offset_m, 0.005);
+}
+
+TEST(LocalMap, ObstaclePointsOfAFarNoisySurfaceLieOnIt)
+{
+  // A door jamb's face at x = 1 (a border of 5 cm cells) seen from 3 m: 2 cm of depth noise across it. A
+  // window of 0.3 cell (1.5 cm) stops on bumps of that noise, its points 11 mm off on average and up to 16 mm;
+  // widened to the noise, it finds the face.
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.02f);
+  std::uniform_real_distribution<float> along(0.0f, 0.5f);
+  MapFrame frame;
+  frame.sensor_origin_map = Eigen::Vector3d(4.0, 0.25, 0.9);
+  for (int i = 0; i < 2000; ++i)
+    frame.points_map.emplace_back(1.0f + noise(rng), along(rng), 1.0f);
+  // The points of the face (those beyond half a cell stand for the tails of the noise).
+  std::vector<Eigen::Vector2d> points;
+  for (const Eigen::Vector2d& p : obstaclePoints2D({frame}, 0.05, 2.0, 0.05, 3))
+    if (std::abs(p.x() - 1.0) < 0.025)
+      points.push_back(p);
+  ASSERT_GE(points.size(), 10u);
+  double mean_offset_m = 0.0, worst_offset_m = 0.0;
+  for (const Eigen::Vector2d& p : points)
+  {
+    mean_offset_m += std::abs(p.x() - 1.0) / static_cast<double>(points.size());
+    worst_offset_m = std::max(worst_offset_m, std::abs(p.x() - 1.0));
+  }
+  std::printf("noisy face: mean |x - 1| %.2f mm, worst %.2f mm over %zu cells\n", 1e3 * mean_offset_m,
+              1e3 * worst_offset_m, points.size());
+  EXPECT_LT(mean_offset_m, 0.005);
+  EXPECT_LT(worst_offset_m, 0.012);
+}
+
+TEST(LocalMap, ObstaclePointMapRefinesACellFromANearerViewOfTheSameSide)
+{
+  // The south face (y = 0) of a wall along x, first seen from 3 m with a 2 cm error, as a far stereo view
+  // gives; then from farther (2.5 m is not nearer than 0.8 of 3 m), from its other side, and from 1 m.
+  const auto face = [](double origin_y_m, float face_y_m)
+  {
+    MapFrame frame;
+    frame.sensor_origin_map = Eigen::Vector3d(0.5, origin_y_m, 0.9);
+    for (int i = 0; i < 100; ++i)
+      for (float z : {0.5f, 1.0f})
+        frame.points_map.emplace_back(0.0025f + 0.01f * static_cast<float>(i), face_y_m, z);
+    return frame;
+  };
+  const auto faceY = [](const ObstaclePointMap& map, double centre_y_m)
+  {
+    const std::vector<Eigen::Vector2d> points = map.referenceFacing(Eigen::Vector2d(0.5, centre_y_m), 5.0).points_map;
+    double y_m = 0.0;
+    for (const Eigen::Vector2d& p : points)
+      y_m += p.y() / static_cast<double>(points.size());
+    return points.empty() ? std::numeric_limits<double>::quiet_NaN() : y_m;
+  };
+  ObstaclePointMap map(0.05);
+  map.insert({face(-3.0, 0.02f)}, 0.05, 2.0);
+  ASSERT_EQ(map.size(), 20u);
+  EXPECT_NEAR(faceY(map, -1.0), 0.02, 1e-6);
+  map.insert({face(-2.5, 0.01f)}, 0.05, 2.0);  // not near enough: kept
+  EXPECT_NEAR(faceY(map, -1.0), 0.02, 1e-6);
+  map.insert({face(1.0, 0.04f)}, 0.05, 2.0);  // nearer, but the other side: kept, and still facing south
+  EXPECT_NEAR(faceY(map, -1.0), 0.02, 1e-6);
+  EXPECT_TRUE(std::isnan(faceY(map, 1.0)));
+  map.insert({face(-1.0, 0.001f)}, 0.05, 2.0);  // nearer, same side: replaces
+  EXPECT_NEAR(faceY(map, -1.0), 0.001, 1e-6);
+  EXPECT_EQ(map.size(), 20u);
+  // Every view counted, replaced or not.
+  EXPECT_EQ(map.referenceFacing(Eigen::Vector2d(0.5, -1.0), 5.0, 4).points_map.size(), 20u);
+  map.insert({face(-3.0, 0.03f)}, 0.05, 2.0);  // farther again: kept
+  EXPECT_NEAR(faceY(map, -1.0), 0.001, 1e-6);
 }
 
 TEST(LocalMap, ObstaclePointMapTellsTheSideOfAnObliquelySeenFace)

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
+#include <vector>
 
 #include "trinocular_nbv/core/grid_navigation.h"
 #include "trinocular_nbv/core/next_view_planner.h"
@@ -176,6 +178,28 @@ TEST(NextViewPlanner, BlacklistedPlacesAreNotChosenAgain)
   EXPECT_TRUE(any_blacklisted);
 }
 
+TEST(NextViewPlanner, APositionedViewIsBlacklistedWhereItEndsUp)
+{
+  const PlanningGrid grid = roomWithDoor(false);
+  const NextViewPlanner planner;
+  const Pose2D robot{ 1.5, 3.0, 0.0 };
+  CandidateView against_wall;
+  against_wall.pose = Pose2D{ 0.6, 3.0, 0.0 };  // the footprint overlaps the left wall: positioning shifts it
+  const ViewPlan free_plan = planner.evaluate(grid, robot, PlanRequest(), { against_wall });
+  ASSERT_FALSE(free_plan.candidates.at(0).rejected) << free_plan.candidates.at(0).rejection;
+  const Pose2D shifted = free_plan.candidates.at(0).pose;
+  ASSERT_GT(std::hypot(shifted.x_m - 0.6, shifted.y_m - 3.0), 0.1);
+
+  PlanRequest request;
+  request.blacklist = { Eigen::Vector2d(shifted.x_m, shifted.y_m) };
+  request.blacklist_radius_m = 0.05;  // the shifted pose only, not the given one
+  const ViewPlan plan = planner.evaluate(grid, robot, request, { against_wall });
+  EXPECT_TRUE(plan.candidates.at(0).rejected);
+  EXPECT_NE(plan.candidates.at(0).rejection.find("after positioning"), std::string::npos)
+      << plan.candidates.at(0).rejection;
+  EXPECT_FALSE(plan.chosen.has_value());
+}
+
 TEST(NextViewPlanner, RefusesInvalidInput)
 {
   NextViewPlannerConfig config;
@@ -200,6 +224,56 @@ TEST(NextViewPlanner, RefusesInvalidInput)
   PlanningGrid malformed = grid;
   malformed.values.pop_back();
   EXPECT_THROW(planner.plan(malformed, robot), std::invalid_argument);
+}
+
+// A planner keeps its navigation and prediction memory between calls: calls on other maps in between, and a call
+// made while another holds that memory, must not change a plan.
+TEST(NextViewPlanner, KeptMemoryDoesNotChangeThePlans)
+{
+  const PlanningGrid small = roomWithDoor(false);
+  const PlanningGrid explored = roomWithDoor(true);
+  PlanningGrid large = explored;
+  large.width = explored.width + 60;  // unseen space on the right: another size and another Dijkstra window
+  large.values.assign(static_cast<std::size_t>(large.width) * large.height, -1);
+  for (int iy = 0; iy < large.height; ++iy)
+    for (int ix = 0; ix < explored.width; ++ix)
+      large.values[large.index(ix, iy)] = explored.values[explored.index(ix, iy)];
+  const Pose2D robot{ 1.5, 3.0, 0.0 };
+  const auto same = [](const ViewPlan& a, const ViewPlan& b)
+  {
+    if (a.status != b.status || a.chosen != b.chosen || a.candidates.size() != b.candidates.size() ||
+        a.path_m != b.path_m)
+      return false;
+    for (std::size_t k = 0; k < a.candidates.size(); ++k)
+    {
+      const CandidateView &p = a.candidates[k], &q = b.candidates[k];
+      if (p.pose.x_m != q.pose.x_m || p.pose.y_m != q.pose.y_m || p.pose.yaw_rad != q.pose.yaw_rad ||
+          p.gain_cells != q.gain_cells || p.path_length_m != q.path_length_m || p.rejected != q.rejected)
+        return false;
+    }
+    return true;
+  };
+  const ViewPlan small_fresh = NextViewPlanner().plan(small, robot);
+  const ViewPlan large_fresh = NextViewPlanner().plan(large, robot);
+  ASSERT_EQ(small_fresh.status, PlanStatus::kPlanned);
+  ASSERT_FALSE(same(small_fresh, large_fresh));  // the maps differ enough to tell
+
+  const NextViewPlanner planner;
+  EXPECT_TRUE(same(planner.plan(large, robot), large_fresh));
+  EXPECT_TRUE(same(planner.plan(small, robot), small_fresh));
+  EXPECT_TRUE(same(planner.plan(large, robot), large_fresh));
+  const Pose2D elsewhere{ 3.0, 2.0, 1.0 };
+  EXPECT_TRUE(same(planner.plan(large, elsewhere), NextViewPlanner().plan(large, elsewhere)));
+
+  // Concurrent calls: one works in the kept memory, the others in their own.
+  std::vector<ViewPlan> plans(4);
+  std::vector<std::thread> threads;
+  for (std::size_t t = 0; t < plans.size(); ++t)
+    threads.emplace_back([&, t] { plans[t] = planner.plan(t % 2 ? small : large, robot); });
+  for (std::thread& thread : threads)
+    thread.join();
+  for (std::size_t t = 0; t < plans.size(); ++t)
+    EXPECT_TRUE(same(plans[t], t % 2 ? small_fresh : large_fresh)) << "thread " << t;
 }
 
 }  // namespace

@@ -264,23 +264,53 @@ TEST(OccupancyMapper, GrowsWhenPointsFallOutside)
   EXPECT_EQ(m.width(), w1);
 }
 
-TEST(OccupancyMapper, OccupiedWinsOverGrazingRays)
+TEST(OccupancyMapper, ARayStopsAtASurfaceAnotherFrameSaw)
 {
-  // A wall along y = 1.02 from x = 0 to 2; frame 1 hits it at x = 1.02, frame 2's ray grazes through that cell.
+  // Frame 1 hits a wall cell at (1.02, 1.02); frame 2's ray from (0, 1.02) to a point 1.5 m behind it passes
+  // through that cell. Within one local map the surface wins: free up to it, nothing cleared behind it.
   MapFrame hit;
   hit.points_map.emplace_back(1.02f, 1.02f, 1.0f);
-  MapFrame graze;
-  graze.sensor_origin_map = Eigen::Vector3d(0.0, 1.02, 0.5);
-  graze.points_map.emplace_back(2.52f, 1.04f, 1.0f);
+  MapFrame through;
+  through.sensor_origin_map = Eigen::Vector3d(0.0, 1.02, 0.5);
+  through.points_map.emplace_back(2.52f, 1.04f, 1.0f);
   OccupancyMapper m;
-  m.insert({hit, graze});
+  m.insert({ hit, through });
   EXPECT_EQ(m.stateAt(1.02, 1.02), CellState::kOccupied);
-  EXPECT_EQ(m.stateAt(1.8, 1.03), CellState::kEmpty);
+  EXPECT_EQ(m.stateAt(0.5, 1.03), CellState::kEmpty);
+  EXPECT_EQ(m.stateAt(1.8, 1.03), CellState::kUnseen) << "a ray through a seen surface must not clear behind it";
+  // Frame 2 alone clears its whole ray.
+  OccupancyMapper alone;
+  alone.insert({ through });
+  EXPECT_EQ(alone.stateAt(1.8, 1.03), CellState::kEmpty);
   // In separate insertions the free update is fused: the cell is no longer clearly occupied, but never empty.
   OccupancyMapper n;
-  n.insert({hit});
-  n.insert({graze});
+  n.insert({ hit });
+  n.insert({ through });
   EXPECT_EQ(n.stateAt(1.02, 1.02), CellState::kOccupied);
+}
+
+TEST(OccupancyMapper, SpuriousPointsBehindAWallClearNothingBehindIt)
+{
+  // Three pan views see a wall at x = 2; a fourth frame's rays end at wrong matches 1 m behind the wall.
+  std::vector<MapFrame> local_map;
+  for (double pan : { -20.0, 0.0, 20.0 })
+    local_map.push_back(wallFrame(pan * kDeg, 2.02));
+  MapFrame ghosts;
+  ghosts.sensor_origin_map = Eigen::Vector3d(0.0, 0.0, 0.5);
+  for (double a = -30.0; a <= 30.0; a += 3.0)
+    ghosts.points_map.emplace_back(static_cast<float>(3.0 * std::cos(a * kDeg)),
+                                   static_cast<float>(3.0 * std::sin(a * kDeg)), 1.0f);
+  local_map.push_back(ghosts);
+  OccupancyMapper m;
+  m.insert(local_map);
+  int cleared_behind = 0, free_in_front = 0;
+  for (double y = -1.0; y <= 1.0; y += 0.05)
+  {
+    free_in_front += m.stateAt(1.5, y) == CellState::kEmpty;
+    cleared_behind += m.stateAt(2.5, y) == CellState::kEmpty;
+  }
+  EXPECT_EQ(cleared_behind, 0);
+  EXPECT_GT(free_in_front, 35);
 }
 
 std::string tempBase(const std::string& name)

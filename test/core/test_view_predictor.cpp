@@ -130,6 +130,14 @@ CellSet visibleSet(const ViewPredictor& predictor, const PredictionGrid& prepare
   return set;
 }
 
+void setDisc(PlanningGrid* g, int cx, int cy, int r, int8_t value)
+{
+  for (int iy = cy - r; iy <= cy + r; ++iy)
+    for (int ix = cx - r; ix <= cx + r; ++ix)
+      if ((ix - cx) * (ix - cx) + (iy - cy) * (iy - cy) <= r * r)
+        set(g, ix, iy, value);
+}
+
 void fillRect(PlanningGrid* g, int x0, int y0, int x1, int y1, int8_t value)
 {
   for (int iy = y0; iy <= y1; ++iy)
@@ -179,11 +187,8 @@ PlanningGrid randomMap(std::mt19937* rng)
   std::uniform_int_distribution<int> blob(8, 35);
   for (int k = count(*rng) + 1; k > 0; --k)
   {
-    const int cx = pos(*rng), cy = pos(*rng), r = blob(*rng);
-    for (int iy = cy - r; iy <= cy + r; ++iy)
-      for (int ix = cx - r; ix <= cx + r; ++ix)
-        if ((ix - cx) * (ix - cx) + (iy - cy) * (iy - cy) <= r * r)
-          set(&g, ix, iy, kUnseen);
+    const int cx = pos(*rng), cy = pos(*rng), r = blob(*rng);  // in this order: the seeds' maps stay the same
+    setDisc(&g, cx, cy, r, kUnseen);
   }
   return g;
 }
@@ -598,6 +603,146 @@ TEST(ViewPredictor, CoarseningApproximatesTheFullResolution)
   }
   // Thickened walls hide a little more; whole blocks at the rim count a little more.
   EXPECT_NEAR(coarse_sum / fine_sum, 1.0, 0.1);
+}
+
+/// A mostly explored map, as the planner meets them: known rooms with walls, boxes and doors, unseen space behind
+/// some walls and in blobs, so that sweeps leave weightless space and start beyond clear squares.
+PlanningGrid exploredMap(std::mt19937* rng)
+{
+  const int n = 240;
+  PlanningGrid g = uniformGrid(n, n, kEmpty, 1.1, -2.3);
+  std::uniform_int_distribution<int> line(30, n - 30), door(10, 25), box(2, 12), pos(0, n - 1), blob(5, 25);
+  for (int k = 0; k < 3; ++k)
+  {
+    const int x = line(*rng), y = line(*rng), gap_x = pos(*rng), gap_y = pos(*rng), width = door(*rng);
+    for (int t = 0; t < n; ++t)
+    {
+      if (t < gap_y || t >= gap_y + width)
+        fillRect(&g, x, t, x + 1, t, kOccupied);
+      if (t < gap_x || t >= gap_x + width)
+        fillRect(&g, t, y, t, y + 1, kOccupied);
+    }
+  }
+  for (int k = 0; k < 12; ++k)
+  {
+    const int x = pos(*rng), y = pos(*rng);
+    fillRect(&g, x, y, x + box(*rng), y + box(*rng), kOccupied);
+  }
+  // Unseen beyond the first vertical wall's far side in one band, and blobs.
+  fillRect(&g, 0, 0, 25, n - 1, kUnseen);
+  for (int k = 0; k < 4; ++k)
+  {
+    const int cx = pos(*rng), cy = pos(*rng), r = blob(*rng);
+    setDisc(&g, cx, cy, r, kUnseen);
+  }
+  return g;
+}
+
+// The tables a sweep consults to skip space: each entry counts the flagged tiles below and left of it.
+TEST(PredictionGrid, TileTablesCountTheTilesWithWeightAndWithBlockingOrWeight)
+{
+  std::mt19937 rng(11);
+  for (int coarsening : {1, 2, 3})
+  {
+    ViewPredictorConfig c;
+    c.coarsening = coarsening;
+    const ViewPredictor predictor(c, kRes);
+    const PredictionGrid p = predictor.prepare(exploredMap(&rng));
+    ASSERT_GT(p.tile, 0);
+    ASSERT_EQ(p.tile_columns, (p.width + p.tile - 1) / p.tile);
+    ASSERT_EQ(p.tile_rows, (p.height + p.tile - 1) / p.tile);
+    const std::size_t stride = static_cast<std::size_t>(p.tile_columns) + 1;
+    ASSERT_EQ(p.weighted_tiles.size(), stride * (p.tile_rows + 1));
+    ASSERT_EQ(p.marked_tiles.size(), p.weighted_tiles.size());
+    std::vector<uint32_t> weighted(p.weighted_tiles.size(), 0), marked(p.marked_tiles.size(), 0);
+    int weighted_count = 0, marked_count = 0;
+    for (int ty = 0; ty < p.tile_rows; ++ty)
+      for (int tx = 0; tx < p.tile_columns; ++tx)
+      {
+        bool any_weight = false, any_mark = false;
+        for (int y = ty * p.tile; y < std::min(p.height, (ty + 1) * p.tile); ++y)
+          for (int x = tx * p.tile; x < std::min(p.width, (tx + 1) * p.tile); ++x)
+          {
+            const uint8_t v = p.cells[static_cast<std::size_t>(y) * p.width + x];
+            any_weight |= (v & 0x7f) != 0;
+            any_mark |= v != 0;
+          }
+        weighted_count += any_weight;
+        marked_count += any_mark;
+        const std::size_t at = (ty + 1) * stride + tx + 1;
+        weighted[at] = weighted[at - 1] + weighted[at - stride] - weighted[at - stride - 1] + any_weight;
+        marked[at] = marked[at - 1] + marked[at - stride] - marked[at - stride - 1] + any_mark;
+      }
+    EXPECT_EQ(p.weighted_tiles, weighted) << "coarsening " << coarsening;
+    EXPECT_EQ(p.marked_tiles, marked) << "coarsening " << coarsening;
+    // The map has both kinds of tiles, and weightless marked ones (walls in explored space).
+    EXPECT_GT(weighted_count, 0);
+    EXPECT_GT(marked_count, weighted_count);
+    EXPECT_LT(marked_count, p.tile_columns * p.tile_rows);
+  }
+}
+
+TEST(ViewPredictor, PrepareIntoUsedStorageEqualsAFreshPreparation)
+{
+  std::mt19937 rng(3);
+  const ViewPredictor predictor(ViewPredictorConfig(), kRes);
+  PredictionGrid reused = predictor.prepare(exploredMap(&rng));  // larger than the next map
+  PlanningGrid small = uniformGrid(57, 33, kEmpty, -0.4, 0.9);
+  fillRect(&small, 10, 0, 11, 20, kOccupied);
+  fillRect(&small, 40, 5, 56, 32, kUnseen);
+  predictor.prepare(small, &reused);
+  const PredictionGrid fresh = predictor.prepare(small);
+  EXPECT_EQ(reused.width, fresh.width);
+  EXPECT_EQ(reused.height, fresh.height);
+  EXPECT_EQ(reused.margin, fresh.margin);
+  EXPECT_EQ(reused.origin_x_m, fresh.origin_x_m);
+  EXPECT_EQ(reused.origin_y_m, fresh.origin_y_m);
+  EXPECT_EQ(reused.cells, fresh.cells);
+  EXPECT_EQ(reused.weighted_tiles, fresh.weighted_tiles);
+  EXPECT_EQ(reused.marked_tiles, fresh.marked_tiles);
+  const Pose2D p = poseIn(small, 30, 16, 0.3);
+  EXPECT_EQ(predictor.gain(reused, p), predictor.gain(fresh, p));
+  EXPECT_GT(predictor.gain(fresh, p), 0.0);
+}
+
+// gain() skips weightless light and the clear square around the sensor; visibleCells() lists every visible cell
+// without skipping. The gain must be exactly the U cells listed, also at the grid's edge and off it.
+TEST(ViewPredictor, SkippingWeightlessSpaceKeepsTheGainExact)
+{
+  ViewPredictorConfig narrow;
+  narrow.fov_rad = 60.0 * kDeg;
+  narrow.pan_half_range_rad = 0.5;
+  narrow.min_range_m = 0.3;
+  ViewPredictorConfig coarse;
+  coarse.coarsening = 2;
+  ViewPredictorConfig short_range;
+  short_range.max_range_m = 0.4;
+  std::mt19937 rng(99);
+  int poses = 0, skipped_space = 0;
+  for (const ViewPredictorConfig& c : {ViewPredictorConfig(), narrow, coarse, short_range})
+  {
+    const ViewPredictor predictor(c, kRes);
+    for (int m = 0; m < 4; ++m)
+    {
+      const PlanningGrid g = exploredMap(&rng);
+      const PredictionGrid prepared = predictor.prepare(g);
+      std::uniform_real_distribution<double> beyond(-0.5, 0.5);
+      for (int k = 0; k < 60; ++k)
+      {
+        Pose2D p = randomEmptyPose(g, &rng);
+        if (k % 10 == 0)  // near or past the grid's edge, where the sweep checks bounds
+          p.x_m = g.origin_x_m + (k % 20 == 0 ? beyond(rng) : g.width * kRes + beyond(rng));
+        Cells cells;
+        predictor.visibleCells(prepared, p, &cells);
+        const CellSet listed(cells.begin(), cells.end());
+        const int in_u = countU(g, listed);
+        EXPECT_EQ(predictor.gain(prepared, p), static_cast<double>(in_u)) << "map " << m << " pose " << k;
+        skipped_space += in_u < static_cast<int>(listed.size());
+        ++poses;
+      }
+    }
+  }
+  EXPECT_GT(skipped_space, poses / 2);  // most views see weightless cells the gain could skip
 }
 
 }  // namespace

@@ -110,6 +110,7 @@ TEST(ViewSweepConfig, DefaultsAreValidAndImpossibleValuesNamed)
   EXPECT_EQ(error_with([](ViewSweepConfig* c) { c->settle_tolerance_rad = 0.0; }).rfind("settle_tolerance_rad", 0), 0u);
   EXPECT_EQ(error_with([](ViewSweepConfig* c) { c->settle_time_s = -1.0; }).rfind("settle_time_s", 0), 0u);
   EXPECT_EQ(error_with([](ViewSweepConfig* c) { c->clouds_per_view = 0; }).rfind("clouds_per_view", 0), 0u);
+  EXPECT_EQ(error_with([](ViewSweepConfig* c) { c->empty_view_frames = 0; }).rfind("empty_view_frames", 0), 0u);
   EXPECT_EQ(error_with([](ViewSweepConfig* c) { c->view_timeout_s = kNaN; }).rfind("view_timeout_s", 0), 0u);
   EXPECT_EQ(error_with([](ViewSweepConfig* c) { c->tf_timeout_s = 0.0; }).rfind("tf_timeout_s", 0), 0u);
   EXPECT_EQ(error_with([](ViewSweepConfig* c) { c->return_pan_rad = 3.0; }).rfind("return_pan_rad", 0), 0u);

@@ -26,7 +26,7 @@ from cloud_util import wait_for
 from route_util import Robot, pose_error, wrap, yaw_of
 
 WALL_TIMEOUT_S = 60.0
-ROBOT_RADIUS_M = 0.25  # config/navigation.yaml
+ROBOT_RADIUS_M = 0.18  # config/navigation.yaml
 
 
 def make_goal(x, y, yaw, frame='map'):

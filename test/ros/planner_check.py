@@ -23,7 +23,7 @@ from cloud_util import wait_for  # noqa: E402
 from trinocular_nbv.msg import ViewCandidateArray  # noqa: E402
 from trinocular_nbv.srv import PlanView  # noqa: E402
 
-ROBOT_RADIUS_M = 0.25  # config/planner.yaml
+ROBOT_RADIUS_M = 0.18  # config/planner.yaml
 
 
 def load_map(yaml_path):

@@ -41,7 +41,7 @@ struct DiffDriveBaseConfig
   double max_angular_speed_rad_s = 1.5;    ///< |w| limit [rad/s]
   double max_linear_accel_m_s2 = 0.5;      ///< |dv/dt| limit [m/s²]
   double max_angular_accel_rad_s2 = 2.0;   ///< |dw/dt| limit [rad/s²]
-  double robot_radius_m = 0.25;            ///< circular footprint, as the base cylinder of urdf/trinocular_robot.urdf [m]
+  double robot_radius_m = 0.18;            ///< circular footprint, as the base cylinder of urdf/trinocular_robot.urdf [m]
   double command_timeout_s = 0.5;          ///< the base brakes to rest when no command came for this long [s]
   double odom_scale_error = 0.02;          ///< systematic distance error, fraction of the distance travelled [-]
   double odom_distance_noise = 0.02;       ///< random distance error, standard deviation per sqrt(metre) as a fraction [1/sqrt(m) · m]

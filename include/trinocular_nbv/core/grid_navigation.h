@@ -18,7 +18,7 @@ namespace trinocular_nbv
 /// @brief Settings of the grid navigator: the robot's footprint and the positioning search.
 struct GridNavigatorConfig
 {
-  double robot_radius_m = 0.25;  ///< circular footprint, as the base cylinder of urdf/trinocular_robot.urdf [m]
+  double robot_radius_m = 0.18;  ///< circular footprint, as the base cylinder of urdf/trinocular_robot.urdf [m]
   /// Extra distance kept from occupied cells beyond the footprint; it also absorbs the cell-centre
   /// discretisation (an occupied cell's face is half a cell nearer than its centre) [m]
   double clearance_m = 0.05;
@@ -30,7 +30,7 @@ struct GridNavigatorConfig
   /// When the start cell is not valid, a search may leave the start through the non-occupied cells whose
   /// centres lie within this distance of the start (see GridNavigator); the default, robot_radius_m +
   /// clearance_m, frees a robot whose centre touches a wall; at most 2 * robot_radius_m [m]
-  double start_escape_radius_m = 0.30;
+  double start_escape_radius_m = 0.23;
 
   /// @brief Empty when valid, else the reason.
   std::string validate() const;
@@ -91,7 +91,8 @@ struct Positioning
  *
  * Thread-compatible: const methods may run concurrently (checkPositioning() fills its memory of the paths
  * under a lock); setMap() and setRobot() need exclusive access. Copies share that memory and the distance
- * fields, which depend on the map and the robot position alone.
+ * fields, which depend on the map and the robot position alone; setRobot() reuses the memory of the paths when no
+ * copy shares it.
  */
 class GridNavigator
 {
@@ -209,6 +210,7 @@ private:
     std::mutex mutex;
     std::vector<uint64_t> known;        ///< bit set where anchor is filled in, over robot_space_.window
     std::unique_ptr<int32_t[]> anchor;  ///< the point kept last: a window index, -1 for the robot's position
+    std::size_t anchor_size = 0;        ///< entries anchor holds, kept for the next robot pose
   };
 
   const DistanceFields& distanceFields() const;

@@ -27,10 +27,11 @@ std::vector<MapFrame> transformFrames(const std::vector<MapFrame>& frames, const
  * registers. Points outside [min_height_m, max_height_m] and non-finite points are dropped; each cell of
  * cell_m edge holding points stands for them by one point, in the order the cells are first met: from the
  * point nearest their centroid, a mean shift over the points around it (in a window of 0.3 cell_m, across
- * the cell's border). Not the centroid: in the corner cells of door jambs, often the only features along a
- * corridor, it lies off both surfaces, while the window stays on one. Not the cell's mean either: of a
- * surface lying on a cell border, each cell holds half its noise, whose mean lies 0.8 sigma off the
- * surface (1.4 cm for a wall seen at 3 m). Cells with fewer than min_points points are dropped: a surface
+ * the cell's border, widened up to cell_m where the surface's noise, the minor scatter axis of the 3 x 3
+ * cells around, exceeds it: a surface seen from afar). Not the centroid: in the corner cells of door jambs,
+ * often the only features along a corridor, it lies off both surfaces, while the window stays on one. Not
+ * the cell's mean either: of a surface lying on a cell border, each cell holds half its noise, whose mean
+ * lies 0.8 sigma off the surface (1.4 cm for a wall seen at 3 m). Cells with fewer than min_points points are dropped: a surface
  * puts dozens of points into a cell, a wrong stereo match scatters single ones.
  * @param[in] frames frames of one local map (any frame)
  * @param[in] min_height_m lowest z of an obstacle point [m]
@@ -70,8 +71,11 @@ public:
    * normal of the local map's points in the cell where they lie along a line, and the side the view saw it
    * from: the surface normal of the cell or of its 3 x 3 (else 5 x 5) neighbourhood turned toward the view's
    * sensor origin, else (a corner, a lone stripe seen at a grazing angle) the viewing direction. Cells
-   * already present keep all that, so a later registration error cannot move known walls. Non-finite
-   * points are skipped.
+   * already present keep all that, so a later registration error cannot move known walls, unless the local
+   * map sees the cell from the same side (facing within 90 degrees) and nearer, below kRefineRangeRatio of
+   * the range of the view that set it: stereo depth noise grows steeply with range (cell points seen from
+   * 3 m lie 1 to 3 cm off their surface, from 1.5 m 1 to 2 mm), and a door jamb glimpsed from afar, often
+   * the only feature along a corridor, must not keep its far error. Non-finite points are skipped.
    */
   void insert(const std::vector<MapFrame>& frames_map, double min_height_m, double max_height_m,
               std::size_t min_points = 1);
@@ -84,6 +88,10 @@ public:
   RegistrationReference referenceFacing(const Eigen::Vector2d& centre, double half_width_m, int min_views = 1) const;
   /// Points of one view in one cell that count as two views (see insert())
   static constexpr std::size_t kDenseCellPoints = 20;
+  /// A local map that sees a known cell from the same side at below this fraction of the planar range it was
+  /// seen from (from the nearest sensor origin of the local map that set it) replaces its point, normal and
+  /// side (see insert())
+  static constexpr double kRefineRangeRatio = 0.8;
   /// Largest angle between the viewing direction of a cell without a surface normal and the direction to
   /// the query centre (see pointsFacing()) [rad]
   static constexpr double kMaxViewAngleRad = M_PI / 4.0;
@@ -100,6 +108,7 @@ private:
     Eigen::Vector2d facing;  ///< unit vector to the side its surface was seen from (see insert())
     bool facing_is_normal;   ///< facing is a surface normal, not the viewing direction
     int views;               ///< views that saw the cell
+    double range_m;          ///< planar range of the local map's nearest view of the cell when it set the point [m]
   };
   double cell_m_;
   std::unordered_map<std::uint64_t, Sample> cells_;

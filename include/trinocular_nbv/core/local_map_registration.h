@@ -129,11 +129,13 @@ struct RegistrationResult
  * @brief Registers a local obstacle map against the global one with MRPT ICP, starting from odometry.
  *
  * Steps: drop non-finite points; MRPT classic ICP (point-to-point, shrinking thresholds, which gives
- * the convergence basin); a few Gauss-Newton steps, from ICP's pose and from the guess, on point-to-line
+ * the convergence basin); a few Gauss-Newton steps, from ICP's pose and from the guess (there also with the
+ * narrow robust kernel throughout), on point-to-line
  * residuals along the global normals (the reference's own, else from PCA of neighbours; removes the
  * along-wall bias of point-to-point matching between differently sampled walls) and point-to-point ones
- * at global points without a normal (corners, door jambs); the lower robust cost wins, counting unmatched
- * local points in known free space extra (see free_space_penalty); the information matrix of those
+ * at global points without a normal (corners, door jambs); the lower robust cost wins (ICP's only by a
+ * 10 % margin over the guess's: it slides along corridors), counting unmatched local points in known free
+ * space extra (see free_space_penalty); the information matrix of those
  * residuals, which shows sliding (a corridor, one long wall) as a near-zero eigenvalue, which
  * point-to-point Jacobians everywhere would hide; acceptance tests.
  * Immutable after construction: registerLocalMap() is thread-safe.

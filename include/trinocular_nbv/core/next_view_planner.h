@@ -1,6 +1,8 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -85,7 +87,9 @@ struct ViewPlan
  *    prefers views that are cheap to reach.
  * 5. Decide (ViewDecision): the fuzzy Bellman-Zadeh decision or a baseline.
  *
- * Thread-safe: plan() is const and keeps no state between calls.
+ * Thread-safe: plan() and evaluate() are const and their results depend on their arguments alone. The memory of
+ * the navigation and prediction grids is kept for the next call (a decision on an 800 x 800 map would otherwise
+ * fault in tens of megabytes of fresh pages); a call made while another uses it works in memory of its own.
  */
 class NextViewPlanner
 {
@@ -114,9 +118,19 @@ public:
   const NextViewPlannerConfig& config() const { return config_; }
 
 private:
+  /// The memory one evaluate() call works in.
+  struct Workspace
+  {
+    explicit Workspace(const GridNavigatorConfig& config) : navigator(config) {}
+    std::mutex mutex;  ///< held by the call using it
+    GridNavigator navigator;
+    PredictionGrid prediction_grid;
+  };
+
   NextViewPlannerConfig config_;
   CandidateGenerator generator_;
   ViewDecision decision_;
+  std::unique_ptr<Workspace> workspace_;  ///< kept between calls
 };
 
 }  // namespace trinocular_nbv

@@ -32,8 +32,9 @@ struct ViewPredictorConfig
 };
 
 /**
- * @brief A PlanningGrid prepared for prediction by ViewPredictor::prepare(): one byte per prediction cell,
- * with a margin of unseen cells around the grid so most predictions need no bounds checks. Rebuild it
+ * @brief A PlanningGrid prepared for prediction by ViewPredictor::prepare(): one byte per prediction cell, with a
+ * margin of unseen cells around the grid so most predictions need no bounds
+ * checks, and tables of the tiles that matter to a sweep. Rebuild it
  * whenever the grid changes; use it only with the predictor that made it.
  */
 struct PredictionGrid
@@ -48,6 +49,15 @@ struct PredictionGrid
   /// Row-major, (margin, margin) is the cell holding map cell (0, 0): bit 7 set when blocking, bits 0..6 the
   /// number of its map cells that are unseen (outside the grid included) or on the occlusion boundary
   std::vector<uint8_t> cells;
+  int tile = 4;          ///< edge of the tiles of weighted_tiles [prediction cells]
+  int tile_columns = 0;  ///< tiles along x, the last one possibly partly off the cells
+  int tile_rows = 0;     ///< tiles along y
+  /// Summed-area table of the tiles holding a cell of nonzero weight, (tile_columns + 1) x (tile_rows + 1), entry
+  /// (tx, ty) counting the tiles below ty and left of tx: a sweep drops light whose remaining reach has no weight
+  std::vector<uint32_t> weighted_tiles;
+  /// The same for the tiles holding a blocking or weighted cell: a sweep starts beyond the clear square around the
+  /// sensor
+  std::vector<uint32_t> marked_tiles;
 };
 
 /**
@@ -69,9 +79,13 @@ struct PredictionGrid
  * and only if the open segment to its centre misses every blocking square, up to rounding and to lines through an
  * exact corner (the tests check this against a sampling oracle). The sweep reads only lit cells and the blocking
  * cells that bound them, and leaves an octant as soon as it is dark; each cell is counted once. Its cost grows with
- * the visible area and the number of shadow edges, not with the grid: 14 to 18 us per candidate on one core at the
- * defaults (3 m, 0.05 m cells) on the maps of bench/planning_bench.cpp, whatever the grid's size; the near-full
- * default wedge costs about 10 % more than a full circle. A visibility tree (each cell visible when its parent
+ * the visible area and the number of shadow edges, not with the grid. What cannot change A_k is skipped, exactly:
+ * the columns within the square around the sensor that holds no blocking or weighted cell (found per octant in the
+ * prepared grid's table of 4 x 4 tiles), and light whose remaining reach holds no weight (its box in the table of
+ * weighted tiles, checked every 16 columns); visibleCells() lists every cell and skips nothing. On the maps of
+ * bench/planning_bench.cpp at the defaults (3 m, 0.05 m cells), one core: about 11 us per candidate on explored maps
+ * (16 without the skipping), 15 on an unknown one, whatever the grid's size; the near-full default wedge costs about
+ * 10 % more than a full circle. A visibility tree (each cell visible when its parent
  * towards the sensor is) was tried and dropped: paths through cell centres drift from the true line, and near
  * occluders fan that error out over whole wedges.
  *
@@ -94,6 +108,15 @@ public:
    * @throws std::invalid_argument on a resolution mismatch or a values size other than width * height
    */
   PredictionGrid prepare(const PlanningGrid& grid) const;
+
+  /**
+   * @brief As prepare(grid), into prepared, reusing its memory: a caller preparing a grid per decision spares the
+   * fresh pages' faults.
+   * @param[in] grid the map; its resolution must be the predictor's
+   * @param[out] prepared replaced (left unspecified when this throws)
+   * @throws std::invalid_argument as prepare(grid)
+   */
+  void prepare(const PlanningGrid& grid, PredictionGrid* prepared) const;
 
   /**
    * @brief A_k for a sensor at sensor_pose: the number of visible map cells that are unseen (outside the

@@ -25,6 +25,9 @@ struct ViewSweepConfig
   double settle_time_s = 0.2;          ///< how long the head must stay within the tolerance [s]
   int clouds_per_view = 1;             ///< clouds assembled per view
   double view_timeout_s = 15.0;        ///< longest wait for the head to settle and for each cloud [s]
+  /// camera frames stamped after the settle without a cloud that make a view empty (nothing within range);
+  /// the chain publishes no cloud for a frame without points, and without frames the wait times out
+  int empty_view_frames = 10;
   double tf_timeout_s = 0.5;           ///< longest wait for a transform [s]
   double return_pan_rad = 0.0;         ///< pan after the sweep [rad]
   double max_base_motion_m = 0.02;     ///< largest base displacement from the first view [m]
