@@ -24,12 +24,8 @@
     <param name="server_timeout_s" value="$(arg server_timeout_s)"/>
     <!-- Odometry drifts between registrations (the simulator's heading noise of 2 deg per sqrt(m) puts the
          robot about 2.6 cm off sideways after 1.2 m, 10 cm after 3 m, against a clearance of 5 cm): a drive
-         stops after max_leg_m since the last scan for a short forward sweep (pan +-leg_stop_pan_rad in
-         leg_stop_pan_step_rad steps, at leg_stop_tilt_rad) to localize, then plans again. 0: never [m, rad]. -->
+         stops after max_leg_m since the last scan for a sweep to localize, then plans again. 0: never [m]. -->
     <param name="max_leg_m" value="1.2"/>
-    <param name="leg_stop_pan_rad" value="0.6"/>
-    <param name="leg_stop_pan_step_rad" value="0.6"/>
-    <param name="leg_stop_tilt_rad" value="0.35"/>
     <!-- Views within this distance of an aborted goal are not chosen again [m]. -->
     <param name="blacklist_radius_m" value="0.5"/>
     <!-- This many aborted goals in a row end the exploration (no reachable view). -->

@@ -17,13 +17,14 @@ import numpy as np
 import rospy
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import OccupancyGrid
+from std_msgs.msg import String
 
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from world_util import coverage, false_free, load_world  # noqa: E402
-from trinocular_nbv.msg import (AcquireViewActionGoal, ExploreAction, ExploreGoal, ExploreResult,  # noqa: E402
+from trinocular_nbv.msg import (ExploreAction, ExploreGoal, ExploreResult,  # noqa: E402
                                 RegistrationReport, ViewCandidateArray)
 from trinocular_nbv.srv import SaveMap  # noqa: E402
 
@@ -59,7 +60,7 @@ class Mission:
         self.coverage_curve = []  # (path length [m], views, coverage)
         self.last_map = None
         rospy.Subscriber('sim/true_pose', PoseStamped, self.on_true_pose, queue_size=50)
-        rospy.Subscriber('acquire_view/goal', AcquireViewActionGoal, self.on_sweep, queue_size=10)
+        rospy.Subscriber('exploration/state', String, self.on_state, queue_size=10)
         rospy.Subscriber('registration_report', RegistrationReport, self.on_report, queue_size=10)
         rospy.Subscriber('planner/candidates', ViewCandidateArray, self.on_candidates, queue_size=10)
         rospy.Subscriber('map', OccupancyGrid, self.on_map, queue_size=1)
@@ -81,9 +82,10 @@ class Mission:
         i = min(max(i, 0), len(self.true_times) - 1)
         return self.true_poses[i]
 
-    def on_sweep(self, msg):
-        # The executive's localization stops ask for a sweep of their own; views take the defaults (step 0).
-        self.sweeps.append('stop' if msg.goal.pan_step_rad != 0.0 else 'view')
+    def on_state(self, msg):
+        # The executive says "scanning" before a view's sweep, "localizing" before a stop's on the way.
+        if msg.data in ('scanning', 'localizing'):
+            self.sweeps.append('view' if msg.data == 'scanning' else 'stop')
 
     def on_report(self, msg):
         p = msg.pose.pose.position

@@ -78,18 +78,13 @@ private:
     pnh.param("max_consecutive_aborts", max_consecutive_aborts_, max_consecutive_aborts_);
     pnh.param("server_timeout_s", server_timeout_s_, server_timeout_s_);
     pnh.param("max_leg_m", max_leg_m_, max_leg_m_);
-    pnh.param("leg_stop_pan_rad", leg_stop_pan_rad_, leg_stop_pan_rad_);
-    pnh.param("leg_stop_pan_step_rad", leg_stop_pan_step_rad_, leg_stop_pan_step_rad_);
-    pnh.param("leg_stop_tilt_rad", leg_stop_tilt_rad_, leg_stop_tilt_rad_);
     const std::string reason = navigation_config_.validate();
     if (!reason.empty() || map_frame_.empty() || base_frame_.empty() || !(view_timeout_s_ > 0.0) ||
         !(navigation_timeout_s_ > 0.0) || !(server_timeout_s_ > 0.0) || !(blacklist_radius_m_ > 0.0) ||
-        max_consecutive_aborts_ < 1 || !(max_leg_m_ >= 0.0) || !std::isfinite(max_leg_m_) ||
-        !(leg_stop_pan_rad_ >= 0.0) || !(leg_stop_pan_step_rad_ > 0.0) || !std::isfinite(leg_stop_tilt_rad_))
+        max_consecutive_aborts_ < 1 || !(max_leg_m_ >= 0.0) || !std::isfinite(max_leg_m_))
     {
       NODELET_FATAL("exploration not started: invalid parameters (%s; timeouts, blacklist_radius_m and "
-                    "max_consecutive_aborts must be positive, frames non-empty, max_leg_m and leg_stop_pan_rad >= 0, "
-                    "leg_stop_pan_step_rad > 0)",
+                    "max_consecutive_aborts must be positive, frames non-empty, max_leg_m >= 0)",
                     reason.empty() ? "footprint ok" : reason.c_str());
       return;
     }
@@ -185,16 +180,9 @@ private:
   /// Takes one view and waits for its registration report.
   Outcome scan(RegistrationReport::ConstPtr* report, std::string* error, bool leg_stop = false)
   {
+    // A stop on the way sweeps as a view does: narrower sweeps registered worse (5 cm off beside an obstacle).
     publishState(leg_stop ? "localizing" : "scanning");
-    AcquireViewGoal sweep;  // zero: the acquisition's full default sweep
-    if (leg_stop)
-    {
-      sweep.pan_min_rad = -leg_stop_pan_rad_;
-      sweep.pan_max_rad = leg_stop_pan_rad_;
-      sweep.pan_step_rad = leg_stop_pan_step_rad_;
-      sweep.tilt_rad = leg_stop_tilt_rad_;
-    }
-    acquire_->sendGoal(sweep);
+    acquire_->sendGoal(AcquireViewGoal());  // zero: the acquisition's full default sweep
     const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(view_timeout_s_);
     while (!acquire_->waitForResult(ros::Duration(0.1)))
     {
@@ -286,7 +274,7 @@ private:
     return Outcome::kAborted;
   }
 
-  /// A short forward sweep on a long drive: its local map is registered and mapped as a view's, but it is no
+  /// A sweep on a long drive: its local map is registered and mapped as a view's, but it is no
   /// planned view (not counted, not blacklisted). Sets localization_only when the registration was rejected;
   /// returns how the exploration ends when the sweep could not be taken.
   std::optional<ExplorationEnd> stopOnTheWay(bool* localization_only, std::string* error)
@@ -600,9 +588,6 @@ private:
   static constexpr int kViewRetries = 2;
   double server_timeout_s_ = 60.0;  // wall time
   double max_leg_m_ = 1.2;
-  double leg_stop_pan_rad_ = 0.6;
-  double leg_stop_pan_step_rad_ = 0.6;
-  double leg_stop_tilt_rad_ = 0.35;
   // The mission's (execute thread only).
   double driven_since_scan_m_ = 0.0;
   std::uint32_t localization_stops_ = 0;

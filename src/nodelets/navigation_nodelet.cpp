@@ -248,17 +248,14 @@ private:
 
   void updateCallback(const map_msgs::OccupancyGridUpdate::ConstPtr& msg)
   {
-    if (!grid_ || msg->header.frame_id != map_frame_)
-      return;
     // Copy on write: the planning thread may be using the current snapshot.
-    auto grid = std::make_shared<PlanningGrid>(*grid_);
-    const std::string error = applyUpdate(*msg, grid.get());
+    std::string error;
+    std::shared_ptr<PlanningGrid> grid = planningGridFromUpdate(grid_, *msg, map_frame_, &error);
     if (!error.empty())
-    {
       NODELET_WARN_THROTTLE(5.0, "map update dropped: %s", error.c_str());
+    if (!grid)
       return;
-    }
-    grid_ = grid;
+    grid_ = std::move(grid);
     ++map_version_;
   }
 

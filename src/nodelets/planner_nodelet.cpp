@@ -189,17 +189,13 @@ private:
   void updateCallback(const map_msgs::OccupancyGridUpdate::ConstPtr& msg)
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
-    if (!grid_ || msg->header.frame_id != map_frame_)
-      return;
-    // Copy on write: a running plan keeps its snapshot.
-    auto grid = std::make_shared<PlanningGrid>(*grid_);
-    const std::string error = applyUpdate(*msg, grid.get());
+    std::string error;
+    std::shared_ptr<PlanningGrid> grid = planningGridFromUpdate(grid_, *msg, map_frame_, &error);
     if (!error.empty())
-    {
       NODELET_WARN_THROTTLE(5.0, "map update dropped: %s", error.c_str());
+    if (!grid)
       return;
-    }
-    grid_ = grid;
+    grid_ = std::move(grid);
     map_stamp_ = msg->header.stamp;
   }
 

@@ -98,6 +98,18 @@ std::string applyUpdate(const map_msgs::OccupancyGridUpdate& update, PlanningGri
   return "";
 }
 
+std::shared_ptr<PlanningGrid> planningGridFromUpdate(const std::shared_ptr<const PlanningGrid>& current,
+                                                     const map_msgs::OccupancyGridUpdate& update,
+                                                     const std::string& map_frame, std::string* error)
+{
+  error->clear();
+  if (!current || update.header.frame_id != map_frame)
+    return nullptr;
+  auto grid = std::make_shared<PlanningGrid>(*current);
+  *error = applyUpdate(update, grid.get());
+  return error->empty() ? grid : nullptr;
+}
+
 void toMsg(const CandidateView& candidate, trinocular_nbv::ViewCandidate* msg)
 {
   msg->pose.x = candidate.pose.x_m;

@@ -42,7 +42,8 @@ class ExplorationCheck(unittest.TestCase):
         self.assertEqual(len(self.progress), 2, 'one progress line per planned view')
         self.assertTrue(all(line.startswith('view ') for line in self.progress))
         self.assertTrue({'scanning', 'planning', 'navigating'} <= set(self.states), self.states)
-        self.assertEqual(self.states[-1], 'idle')
+        # The state topic and the action result are separate connections: idle may arrive just after.
+        self.assertTrue(wait_for(lambda: self.states[-1] == 'idle', 5.0), self.states)
 
     def test_2_pause_resume_and_cancel(self):
         pause = rospy.ServiceProxy('/exploration/pause', Trigger)

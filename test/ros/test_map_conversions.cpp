@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "trinocular_nbv/ros/map_conversions.h"
+#include "trinocular_nbv/ros/planner_conversions.h"
 
 namespace trinocular_nbv
 {
@@ -216,6 +217,38 @@ TEST(MapConversions, CellMarkerHasOneFlatCubePerCell)
   cells.cells.clear();
   toCellMarker(cells, &marker);
   EXPECT_EQ(marker.action, visualization_msgs::Marker::DELETE);
+}
+
+TEST(PlannerConversions, AnUpdateMakesANewGridAndLeavesTheSnapshot)
+{
+  auto current = std::make_shared<PlanningGrid>();
+  current->width = 4;
+  current->height = 3;
+  current->resolution_m = 0.05;
+  current->values.assign(12, -1);
+  const std::shared_ptr<const PlanningGrid> snapshot = current;
+  map_msgs::OccupancyGridUpdate update;
+  update.header.frame_id = "map";
+  update.x = 1;
+  update.y = 2;
+  update.width = 2;
+  update.height = 1;
+  update.data = { 0, 100 };
+  std::string error;
+  const std::shared_ptr<PlanningGrid> updated = planningGridFromUpdate(snapshot, update, "map", &error);
+  ASSERT_TRUE(updated) << error;
+  EXPECT_EQ(updated->values[updated->index(1, 2)], 0);
+  EXPECT_EQ(updated->values[updated->index(2, 2)], 100);
+  EXPECT_EQ(snapshot->values[snapshot->index(1, 2)], -1) << "copy on write";
+
+  update.header.frame_id = "odom";
+  EXPECT_FALSE(planningGridFromUpdate(snapshot, update, "map", &error));
+  EXPECT_TRUE(error.empty()) << "another frame's patch is not for this grid, not an error";
+  EXPECT_FALSE(planningGridFromUpdate(nullptr, update, "odom", &error));
+  update.header.frame_id = "map";
+  update.x = 3;  // two cells from x = 3 overrun the 4-cell row
+  EXPECT_FALSE(planningGridFromUpdate(snapshot, update, "map", &error));
+  EXPECT_FALSE(error.empty());
 }
 
 }  // namespace trinocular_nbv

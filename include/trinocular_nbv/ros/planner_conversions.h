@@ -34,6 +34,16 @@ std::shared_ptr<PlanningGrid> planningGridFromMsg(const nav_msgs::OccupancyGrid&
  */
 std::string applyUpdate(const map_msgs::OccupancyGridUpdate& update, PlanningGrid* grid);
 
+/**
+ * @brief A new planning grid: `current` with a map_updates patch in map_frame written into it. Copy on write:
+ * whoever holds `current` (a running plan) keeps its snapshot unchanged.
+ * @return null when there is no current grid or the patch is in another frame (error left empty: not for
+ * this grid), or with the reason in error when the patch does not fit
+ */
+std::shared_ptr<PlanningGrid> planningGridFromUpdate(const std::shared_ptr<const PlanningGrid>& current,
+                                                     const map_msgs::OccupancyGridUpdate& update,
+                                                     const std::string& map_frame, std::string* error);
+
 /// @brief One candidate as a message.
 void toMsg(const CandidateView& candidate, trinocular_nbv::ViewCandidate* msg);
 
