@@ -238,7 +238,8 @@ private:
           driven_since_scan_m_ += std::hypot(pose->x_m - last->x_m, pose->y_m - last->y_m);
         last = pose;
         if (max_leg_m_ > 0.0 && driven_since_scan_m_ > max_leg_m_ &&
-            std::hypot(goal_pose.x_m - pose->x_m, goal_pose.y_m - pose->y_m) > 0.5 * max_leg_m_)
+            std::hypot(goal_pose.x_m - pose->x_m, goal_pose.y_m - pose->y_m) > 0.5 * max_leg_m_ &&
+            clearOfObstacles(*pose))
         {
           move_base_->cancelGoal();
           move_base_->waitForResult(ros::Duration(2.0));
@@ -272,6 +273,32 @@ private:
       return Outcome::kSucceeded;
     *error = move_base_->getState().toString() + ": " + move_base_->getState().getText();
     return Outcome::kAborted;
+  }
+
+  /// No occupied cell of the latest map within kLegStopClearanceM: a stop on the way waits for open space,
+  /// since a sweep beside an obstacle, closer than the sensor's range begins, gave wrong points behind it.
+  bool clearOfObstacles(const Pose2D& pose)
+  {
+    nav_msgs::OccupancyGrid::ConstPtr map;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      map = map_;
+    }
+    if (!map || !(map->info.resolution > 0.0f) ||
+        map->data.size() != static_cast<std::size_t>(map->info.width) * map->info.height)
+      return true;
+    const nav_msgs::MapMetaData& info = map->info;
+    const double res = info.resolution;
+    const int cx = static_cast<int>(std::floor((pose.x_m - info.origin.position.x) / res));
+    const int cy = static_cast<int>(std::floor((pose.y_m - info.origin.position.y) / res));
+    const int reach = static_cast<int>(std::ceil(kLegStopClearanceM / res));
+    for (int iy = std::max(0, cy - reach); iy <= std::min(static_cast<int>(info.height) - 1, cy + reach); ++iy)
+      for (int ix = std::max(0, cx - reach); ix <= std::min(static_cast<int>(info.width) - 1, cx + reach); ++ix)
+        if (map->data[static_cast<std::size_t>(iy) * info.width + ix] >= 50 &&
+            std::hypot((ix + 0.5) * res + info.origin.position.x - pose.x_m,
+                       (iy + 0.5) * res + info.origin.position.y - pose.y_m) < kLegStopClearanceM)
+          return false;
+    return true;
   }
 
   /// A sweep on a long drive: its local map is registered and mapped as a view's, but it is no
@@ -586,6 +613,7 @@ private:
   double view_timeout_s_ = 120.0;
   double navigation_timeout_s_ = 300.0;
   static constexpr int kViewRetries = 2;
+  static constexpr double kLegStopClearanceM = 0.6;
   double server_timeout_s_ = 60.0;  // wall time
   double max_leg_m_ = 1.2;
   // The mission's (execute thread only).
