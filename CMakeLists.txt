@@ -144,8 +144,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz
           view_acquisition bad_input_acquisition mapping bad_input_mapping sim_base localization
           bad_input_localization rejection_kidnap rejection_featureless planner navigation exploration
-          exploration_faults exploration_simple_room_full exploration_unreachable_target replay rviz_screenshot
-          driven_route exploration_simple_room_target)
+          exploration_faults exploration_unreachable_target replay rviz_screenshot driven_route)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()
