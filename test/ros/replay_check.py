@@ -2,8 +2,8 @@
 """Record and replay. Live (this test's graph): an exploration with a view budget while launch/record.launch
 records; its last /map is kept. Replay: launch/playback.launch on the bag, started paused on a ROS master of
 its own (the live graph still drives /clock here); a probe (this file with --probe, on that master) starts the
-player and keeps the last /map. The two maps must have the same size and origin within a cell and agree on
-most known cells. Both maps are saved as PGM next to the test results.
+player and keeps the last /map. The two maps must have the same size and origin within a cell, agree on the
+cells both know and know mostly the same cells. Both maps are saved as PGM next to the test results.
 
 With --probe OUT EXPECTED_MAPS this file is the probe: it runs under the playback's ROS_MASTER_URI, writes
 the replayed map and the registration count to OUT (JSON) and exits."""
@@ -67,8 +67,11 @@ def cells(grid):
 
 
 def compare(a, b):
-    """(agreement among cells known in either map, known cells, offset of b's origin in cells) of two grids of
-    one resolution; b's cells are shifted onto a's by the whole-cell offset of the origins."""
+    """(agreement among the cells both maps know, share of the cells known in either map that both know, cells
+    known in either, offset of b's origin in cells) of two grids of one resolution; b's cells are shifted onto
+    a's by the whole-cell offset of the origins. A cloud triangulated from another frame of the same view adds
+    or misses a ray's end at the edge of what was seen (a known cell against an unknown one); a pipeline that
+    went wrong contradicts the other map (free against occupied)."""
     res = a['resolution']
     dx = int(round((b['origin'][0] - a['origin'][0]) / res))
     dy = int(round((b['origin'][1] - a['origin'][1]) / res))
@@ -82,9 +85,11 @@ def compare(a, b):
     pa[-y0:-y0 + a['height'], -x0:-x0 + a['width']] = ca
     pb[dy - y0:dy - y0 + b['height'], dx - x0:dx - x0 + b['width']] = cb
     known = (pa >= 0) | (pb >= 0)
-    n_known = int(known.sum())
-    agreement = float((pa[known] == pb[known]).sum()) / n_known if n_known else 0.0
-    return agreement, n_known, (dx, dy)
+    both = (pa >= 0) & (pb >= 0)
+    n_known, n_both = int(known.sum()), int(both.sum())
+    agreement = float((pa[both] == pb[both]).sum()) / n_both if n_both else 0.0
+    overlap = float(n_both) / n_known if n_known else 0.0
+    return agreement, overlap, n_known, (dx, dy)
 
 
 def save_pgm(grid, path):
@@ -166,7 +171,8 @@ class ReplayCheck(unittest.TestCase):
         bag = rospy.get_param('~bag')
         max_views = rospy.get_param('~max_views', 2)
         rate = rospy.get_param('~rate', 1.0)
-        min_agreement = rospy.get_param('~min_agreement', 0.98)
+        min_agreement = rospy.get_param('~min_agreement', 0.99)
+        min_overlap = rospy.get_param('~min_overlap', 0.9)
         min_known = rospy.get_param('~min_known_cells', 2000)
         tolerance = rospy.get_param('~size_tolerance_cells', 1)
         artifacts = rospy.get_param('~artifact_dir', os.path.join(rospkg.get_test_results_dir(), 'trinocular_nbv'))
@@ -237,13 +243,13 @@ class ReplayCheck(unittest.TestCase):
         self.assertIsNotNone(replay['grid'], 'no replayed map')
         save_pgm(live, os.path.join(artifacts, 'replay_live_map.pgm'))
         save_pgm(replay['grid'], os.path.join(artifacts, 'replay_replayed_map.pgm'))
-        agreement, known, offset = compare(live, replay['grid'])
+        agreement, overlap, known, offset = compare(live, replay['grid'])
         print('live: %d local maps (%d accepted), %dx%d cells, %.1f s wall, record skew %.3f s; '
               'replay: %d local maps (%d accepted), %dx%d cells, %.1f s wall (player %.1f s at rate %.2f); '
-              'origin offset %s cells; agreement %.4f of %d known cells; maps in %s' %
+              'origin offset %s cells; %d cells known, %.4f of them in both maps, which agree on %.4f; maps in %s' %
               (len(reports), live_accepted, live['width'], live['height'], live_wall_s, skew_s, replay['reports'],
                replay['accepted'], replay['grid']['width'], replay['grid']['height'], replay_wall_s,
-               replay.get('play_wall_s', -1.0), rate, offset, agreement, known, artifacts))
+               replay.get('play_wall_s', -1.0), rate, offset, known, overlap, agreement, artifacts))
         # The views' capture stamps and points tell a view taken from another frame (the head elsewhere).
         print('local maps (stamp, points per view): live %s; replay %s' % (local_maps, replay['local_maps']))
         self.assertEqual(replay['accepted'], live_accepted, 'local maps inserted on replay and live')
@@ -252,7 +258,8 @@ class ReplayCheck(unittest.TestCase):
         self.assertLessEqual(abs(replay['grid']['height'] - live['height']), tolerance)
         self.assertLessEqual(max(abs(offset[0]), abs(offset[1])), tolerance)
         self.assertGreaterEqual(known, min_known, 'too few known cells to compare')
-        self.assertGreaterEqual(agreement, min_agreement)
+        self.assertGreaterEqual(agreement, min_agreement, 'cells both maps know')
+        self.assertGreaterEqual(overlap, min_overlap, 'cells known in either map that both know')
         os.remove(bag)
 
 
