@@ -11,6 +11,20 @@ option(TRINOCULAR_WERROR "Treat warnings as errors" OFF)
 if(TRINOCULAR_WERROR)
   add_compile_options(-Werror)
 endif()
+# scripts/test --sanitize: everything built with AddressSanitizer and UndefinedBehaviorSanitizer, any report fatal.
+option(TRINOCULAR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(TRINOCULAR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# scripts/fuzz: the libFuzzer harnesses of test/fuzz, and coverage instrumentation of the code they reach (clang).
+option(TRINOCULAR_FUZZ "Build the libFuzzer harnesses (needs clang and TRINOCULAR_SANITIZE)" OFF)
+if(TRINOCULAR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT TRINOCULAR_SANITIZE)
+    message(FATAL_ERROR "TRINOCULAR_FUZZ needs clang (CXX=clang++) and TRINOCULAR_SANITIZE=ON")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # One list for find_package and catkin_package.
 set(CATKIN_DEPS
@@ -77,7 +91,8 @@ add_library(trinocular_nbv_ros
   src/ros/config_loaders.cpp
   src/ros/map_conversions.cpp
   src/ros/planner_conversions.cpp
-  src/ros/input_health.cpp)
+  src/ros/input_health.cpp
+  src/ros/callback_guard.cpp)
 target_link_libraries(trinocular_nbv_ros trinocular_nbv_core ${catkin_LIBRARIES})
 add_dependencies(trinocular_nbv_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
   ${catkin_EXPORTED_TARGETS})
@@ -135,16 +150,35 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_conversions trinocular_nbv_ros GTest::gtest_main)
   catkin_add_gtest(test_map_conversions test/ros/test_map_conversions.cpp)
   target_link_libraries(test_map_conversions trinocular_nbv_ros GTest::gtest_main)
+  catkin_add_gtest(test_callback_guard test/ros/test_callback_guard.cpp)
+  target_link_libraries(test_callback_guard trinocular_nbv_ros GTest::gtest_main)
 
-  # A test-only nodelet that reports the address of every message it receives (zero-copy check).
-  add_library(trinocular_nbv_test_nodelets test/ros/zero_copy_probe.cpp)
-  target_link_libraries(trinocular_nbv_test_nodelets ${catkin_LIBRARIES})
+  # The fuzz harnesses of test/fuzz, replayed over their seed inputs and past crashes (scripts/fuzz fuzzes them).
+  set(FUZZ_HARNESSES world stripe_detector validators planner_config)
+  foreach(h ${FUZZ_HARNESSES})
+    catkin_add_gtest(test_fuzz_${h} test/fuzz/fuzz_${h}.cpp test/fuzz/fuzz_replay_test.cpp)
+    target_compile_definitions(test_fuzz_${h} PRIVATE FUZZ_HARNESS="${h}"
+                               FUZZ_INPUT_DIR="${PROJECT_SOURCE_DIR}/test/fuzz")
+    target_link_libraries(test_fuzz_${h} trinocular_nbv_ros GTest::gtest_main)
+    add_dependencies(test_fuzz_${h} ${PROJECT_NAME}_generate_messages_cpp)
+    if(TRINOCULAR_FUZZ)
+      add_executable(fuzz_${h} test/fuzz/fuzz_${h}.cpp)
+      target_link_options(fuzz_${h} PRIVATE -fsanitize=fuzzer)
+      target_link_libraries(fuzz_${h} trinocular_nbv_ros)
+      add_dependencies(fuzz_${h} ${PROJECT_NAME}_generate_messages_cpp)
+    endif()
+  endforeach()
+
+  # Test-only nodelets: one reports the address of every message it receives (zero-copy check), one throws from
+  # its callback (exception boundary).
+  add_library(trinocular_nbv_test_nodelets test/ros/zero_copy_probe.cpp test/ros/throwing_probe.cpp)
+  target_link_libraries(trinocular_nbv_test_nodelets trinocular_nbv_ros ${catkin_LIBRARIES})
   add_dependencies(trinocular_nbv_test_nodelets ${catkin_EXPORTED_TARGETS})
 
   foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz
           view_acquisition bad_input_acquisition mapping bad_input_mapping sim_base localization
           bad_input_localization rejection_kidnap rejection_featureless planner navigation exploration
-          exploration_faults exploration_unreachable_target replay rviz_screenshot driven_route)
+          exploration_faults exploration_unreachable_target replay rviz_screenshot driven_route exception_boundary)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

@@ -13,6 +13,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include "trinocular_nbv/core/cloud_filter.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/config_loaders.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/input_health.h"
@@ -26,6 +27,7 @@ class CloudFilterNodelet : public nodelet::Nodelet
 
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     int max_points = static_cast<int>(max_points_);
@@ -63,6 +65,7 @@ class CloudFilterNodelet : public nodelet::Nodelet
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("trinocular_sensor");
     updater_->add("cloud filter", this, &CloudFilterNodelet::diagnose);
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
     diagnostics_timer_ =
         nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->update(); });
 
@@ -87,7 +90,9 @@ class CloudFilterNodelet : public nodelet::Nodelet
 
   void subscribeInput()
   {
-    cloud_sub_ = getNodeHandle().subscribe("trinocular/points", queue_size_, &CloudFilterNodelet::cloudCallback, this);
+    cloud_sub_ = getNodeHandle().subscribe<Cloud>("trinocular/points", queue_size_,
+                                                  guard_->member("trinocular/points",
+                                                                 &CloudFilterNodelet::cloudCallback, this));
   }
 
   void cloudCallback(const Cloud::ConstPtr& msg)
@@ -185,6 +190,7 @@ class CloudFilterNodelet : public nodelet::Nodelet
 
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   ros::Subscriber cloud_sub_;
   ros::Publisher filtered_pub_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;

@@ -16,6 +16,7 @@
 
 #include <actionlib/client/simple_action_client.h>
 #include <actionlib/server/simple_action_server.h>
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <move_base_msgs/MoveBaseAction.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nodelet/nodelet.h>
@@ -33,6 +34,7 @@
 #include "trinocular_nbv/RegistrationReport.h"
 #include "trinocular_nbv/core/exploration_progress.h"
 #include "trinocular_nbv/core/grid_navigation.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/planner_conversions.h"
 
@@ -66,6 +68,7 @@ private:
 
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     pnh.param("map_frame", map_frame_, map_frame_);
@@ -94,12 +97,31 @@ private:
     plan_client_ = nh.serviceClient<PlanView>("planner/plan");
     state_pub_ = pnh.advertise<std_msgs::String>("state", 1, true);
     progress_pub_ = pnh.advertise<std_msgs::String>("progress", 10);
-    map_sub_ = nh.subscribe("map", 1, &ExplorationNodelet::mapCallback, this);
-    report_sub_ = nh.subscribe("registration_report", 10, &ExplorationNodelet::reportCallback, this);
+    map_sub_ = nh.subscribe<nav_msgs::OccupancyGrid>("map", 1,
+                                                     guard_->member("map", &ExplorationNodelet::mapCallback, this));
+    report_sub_ = nh.subscribe<RegistrationReport>("registration_report", 10,
+                                                   guard_->member("registration_report",
+                                                                  &ExplorationNodelet::reportCallback, this));
     pause_srv_ = pnh.advertiseService("pause", &ExplorationNodelet::pauseService, this);
     resume_srv_ = pnh.advertiseService("resume", &ExplorationNodelet::resumeService, this);
-    server_ = std::make_unique<Server>(nh, "explore", [this](const ExploreGoalConstPtr& goal) { execute(goal); },
-                                       false);
+    server_ = std::make_unique<Server>(
+        nh, "explore",
+        [this](const ExploreGoalConstPtr& goal)
+        {
+          if (!guard_->run("explore", [&] { execute(goal); }) && server_->isActive())
+          {
+            ExploreResult result;
+            result.reason = ExploreResult::FAILED;
+            result.message = "an exception ended the exploration (see the log and diagnostics)";
+            server_->setAborted(result, result.message);
+          }
+        },
+        false);
+    updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    updater_->setHardwareID("exploration");
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
+    diagnostics_timer_ =
+        nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->force_update(); });
     server_->start();
     publishState("idle");
     NODELET_INFO("exploration ready: action 'explore', views by 'acquire_view', plans by 'planner/plan', driving by "
@@ -628,6 +650,9 @@ private:
   std::unique_ptr<MoveBaseClient> move_base_;
   ros::ServiceClient plan_client_;
   ros::Publisher state_pub_, progress_pub_;
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  ros::WallTimer diagnostics_timer_;
   ros::Subscriber map_sub_, report_sub_;
   ros::ServiceServer pause_srv_, resume_srv_;
   std::unique_ptr<Server> server_;

@@ -21,6 +21,7 @@
 #include "trinocular_nbv/RegistrationReport.h"
 #include "trinocular_nbv/core/local_map.h"
 #include "trinocular_nbv/core/localizer.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/config_loaders.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/input_health.h"
@@ -82,6 +83,7 @@ class LocalizationNodelet : public nodelet::Nodelet
 
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     std::vector<double> initial_pose{0.0, 0.0, 0.0};
@@ -149,16 +151,22 @@ class LocalizationNodelet : public nodelet::Nodelet
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("localization");
     updater_->add("localization", this, &LocalizationNodelet::diagnose);
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
     diagnostics_timer_ =
         nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->update(); });
 
     // Not lazy: map -> odom is needed whether or not anyone listens to the reports.
     report_pub_ = nh.advertise<RegistrationReport>("registration_report", 5);
     pose_pub_ = nh.advertise<PoseStamped>("localized_pose", 5);
-    map_sub_ = nh.subscribe("map", 1, &LocalizationNodelet::mapCallback, this);
-    initial_pose_sub_ = nh.subscribe("initialpose", 2, &LocalizationNodelet::initialPoseCallback, this);
-    local_map_sub_ = nh.subscribe("local_map", 5, &LocalizationNodelet::localMapCallback, this);
-    tf_timer_ = nh.createTimer(ros::Duration(1.0 / tf_rate_hz_), &LocalizationNodelet::tick, this);
+    map_sub_ = nh.subscribe<nav_msgs::OccupancyGrid>("map", 1,
+                                                     guard_->member("map", &LocalizationNodelet::mapCallback, this));
+    initial_pose_sub_ = nh.subscribe<PoseStamped>("initialpose", 2,
+                                                  guard_->member("initialpose",
+                                                                 &LocalizationNodelet::initialPoseCallback, this));
+    local_map_sub_ = nh.subscribe<LocalMap>("local_map", 5,
+                                            guard_->member("local_map", &LocalizationNodelet::localMapCallback, this));
+    tf_timer_ = nh.createTimer(ros::Duration(1.0 / tf_rate_hz_),
+                               guard_->member("tick", &LocalizationNodelet::tick, this));
   }
 
   void localMapCallback(const LocalMap::ConstPtr& msg)
@@ -514,6 +522,7 @@ class LocalizationNodelet : public nodelet::Nodelet
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   ros::Subscriber local_map_sub_, map_sub_, initial_pose_sub_;
   ros::Publisher report_pub_, pose_pub_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;

@@ -30,6 +30,7 @@
 #include "trinocular_nbv/core/map_files.h"
 #include "trinocular_nbv/core/occupancy_mapper.h"
 #include "trinocular_nbv/core/voxel_mapper.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/config_loaders.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/input_health.h"
@@ -59,6 +60,7 @@ public:
 private:
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     int queue_size = 10;
@@ -97,6 +99,7 @@ private:
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("mapping");
     updater_->add("mapping", this, &MappingNodelet::diagnose);
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
     // force_update, not update: update() waits for the clock to pass its last deadline, which stalls the
     // diagnostics for as long as simulated time went back (a rosbag --loop).
     diagnostics_timer_ =
@@ -135,7 +138,13 @@ private:
     report_sub_.subscribe(nh, "registration_report", queue_size);
     sync_ = std::make_unique<message_filters::TimeSynchronizer<LocalMap, RegistrationReport>>(
         local_map_sub_, report_sub_, static_cast<std::uint32_t>(queue_size));
-    sync_->registerCallback(&MappingNodelet::pairCallback, this);
+    sync_->registerCallback(&MappingNodelet::guardedPairCallback, this);
+  }
+
+  // message_filters' synchronizers take member functions, not callables of two arguments.
+  void guardedPairCallback(const LocalMap::ConstPtr& local_map, const RegistrationReport::ConstPtr& report)
+  {
+    guard_->run("local_map + registration_report", [&] { pairCallback(local_map, report); });
   }
 
   void pairCallback(const LocalMap::ConstPtr& local_map, const RegistrationReport::ConstPtr& report)
@@ -399,6 +408,7 @@ private:
 
   ros::Publisher map_pub_, metadata_pub_, updates_pub_, boundary_pub_, boundary_markers_pub_, voxels_pub_, cloud_pub_;
   ros::ServiceServer static_map_srv_, save_srv_, reset_srv_;
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::WallTimer diagnostics_timer_;
   message_filters::Subscriber<LocalMap> local_map_sub_;

@@ -37,6 +37,7 @@
 
 #include "trinocular_nbv/core/grid_navigation.h"
 #include "trinocular_nbv/core/path_follower.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/planner_conversions.h"
 
@@ -155,6 +156,7 @@ public:
 private:
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try
@@ -217,18 +219,23 @@ private:
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("base");
     updater_->add("navigation", this, &NavigationNodelet::diagnose);
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
     diagnostics_timer_ =
         nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->force_update(); });
 
     planner_thread_ = std::thread([this] { planLoop(); });
-    map_sub_ = nh.subscribe("map", 1, &NavigationNodelet::mapCallback, this);
-    updates_sub_ = nh.subscribe("map_updates", 10, &NavigationNodelet::updateCallback, this);
+    map_sub_ = nh.subscribe<nav_msgs::OccupancyGrid>("map", 1,
+                                                     guard_->member("map", &NavigationNodelet::mapCallback, this));
+    updates_sub_ = nh.subscribe<map_msgs::OccupancyGridUpdate>(
+        "map_updates", 10, guard_->member("map_updates", &NavigationNodelet::updateCallback, this));
     if (!contact_topic_.empty())
-      contact_sub_ = nh.subscribe(contact_topic_, 1, &NavigationNodelet::contactCallback, this);
-    control_timer_ = nh.createTimer(ros::Duration(1.0 / control_rate_hz_), &NavigationNodelet::control, this);
+      contact_sub_ = nh.subscribe<std_msgs::Bool>(contact_topic_, 1,
+                                                  guard_->member("contact", &NavigationNodelet::contactCallback, this));
+    control_timer_ = nh.createTimer(ros::Duration(1.0 / control_rate_hz_),
+                                    guard_->member("control", &NavigationNodelet::control, this));
     server_ = std::make_unique<Server>(nh, "move_base", false);
-    server_->registerGoalCallback([this] { goalCallback(); });
-    server_->registerPreemptCallback([this] { preemptCallback(); });
+    server_->registerGoalCallback(guard_->member("move_base goal", &NavigationNodelet::goalCallback, this));
+    server_->registerPreemptCallback(guard_->member("move_base preempt", &NavigationNodelet::preemptCallback, this));
     server_->start();
   }
 
@@ -751,6 +758,7 @@ private:
 
   tf2_ros::Buffer tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::Subscriber map_sub_, updates_sub_, contact_sub_;
   ros::Publisher cmd_pub_, plan_pub_;

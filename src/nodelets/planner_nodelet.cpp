@@ -31,6 +31,7 @@
 #include "trinocular_nbv/PlannerConfig.h"
 #include "trinocular_nbv/ViewCandidateArray.h"
 #include "trinocular_nbv/core/next_view_planner.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/config_loaders.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/planner_conversions.h"
@@ -54,6 +55,7 @@ public:
 private:
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     NextViewPlannerConfig config;
@@ -99,6 +101,7 @@ private:
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("planner");
     updater_->add("planner", this, &PlannerNodelet::diagnose);
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
     diagnostics_timer_ =
         nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->force_update(); });
 
@@ -106,9 +109,13 @@ private:
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<PlannerConfig>>(reconfigure_mutex_, pnh);
     reconfigure_->setCallback([this](PlannerConfig& c, uint32_t) { reconfigure(c); });
 
-    map_sub_ = nh.subscribe("map", 1, &PlannerNodelet::mapCallback, this);
-    updates_sub_ = nh.subscribe("map_updates", 10, &PlannerNodelet::updateCallback, this);
-    target_sub_ = nh.subscribe("target", 1, &PlannerNodelet::targetCallback, this);
+    map_sub_ = nh.subscribe<nav_msgs::OccupancyGrid>("map", 1,
+                                                     guard_->member("map", &PlannerNodelet::mapCallback, this));
+    updates_sub_ = nh.subscribe<map_msgs::OccupancyGridUpdate>(
+        "map_updates", 10, guard_->member("map_updates", &PlannerNodelet::updateCallback, this));
+    target_sub_ = nh.subscribe<geometry_msgs::PoseStamped>("target", 1,
+                                                           guard_->member("target",
+                                                                          &PlannerNodelet::targetCallback, this));
     plan_srv_ = pnh.advertiseService("plan", &PlannerNodelet::planService, this);
     reset_srv_ = pnh.advertiseService("reset", &PlannerNodelet::resetService, this);
   }
@@ -183,7 +190,8 @@ private:
       map_stamp_ = msg->header.stamp;
     }
     if (plan_on_map_)
-      plan_timer_ = getNodeHandle().createTimer(ros::Duration(0.0), [this](const ros::TimerEvent&) { planNow(); }, true);
+      plan_timer_ = getNodeHandle().createTimer(
+          ros::Duration(0.0), [this](const ros::TimerEvent&) { guard_->run("plan", [this] { planNow(); }); }, true);
   }
 
   void updateCallback(const map_msgs::OccupancyGridUpdate::ConstPtr& msg)
@@ -405,6 +413,7 @@ private:
 
   tf2_ros::Buffer tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<PlannerConfig>> reconfigure_;

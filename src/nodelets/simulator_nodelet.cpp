@@ -31,6 +31,7 @@
 #include "trinocular_nbv/core/diff_drive_base.h"
 #include "trinocular_nbv/core/pan_tilt_head.h"
 #include "trinocular_nbv/core/trinocular_simulator.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/config_loaders.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/input_health.h"
@@ -80,6 +81,7 @@ private:
 
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try
@@ -154,13 +156,19 @@ private:
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("simulated_robot");
     updater_->add("base", this, &SimulatorNodelet::diagnose);
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
     diagnostics_timer_ =
         nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->update(); });
 
-    pan_sub_ = nh.subscribe("head/pan/command", 1, &SimulatorNodelet::panCommand, this);
-    tilt_sub_ = nh.subscribe("head/tilt/command", 1, &SimulatorNodelet::tiltCommand, this);
-    cmd_vel_sub_ = nh.subscribe("cmd_vel", 1, &SimulatorNodelet::cmdVel, this);
-    set_pose_sub_ = pnh.subscribe("set_pose", 1, &SimulatorNodelet::setPose, this);
+    pan_sub_ = nh.subscribe<std_msgs::Float64>("head/pan/command", 1,
+                                               guard_->member("head/pan/command", &SimulatorNodelet::panCommand, this));
+    tilt_sub_ = nh.subscribe<std_msgs::Float64>("head/tilt/command", 1,
+                                                guard_->member("head/tilt/command",
+                                                               &SimulatorNodelet::tiltCommand, this));
+    cmd_vel_sub_ = nh.subscribe<geometry_msgs::Twist>("cmd_vel", 1,
+                                                      guard_->member("cmd_vel", &SimulatorNodelet::cmdVel, this));
+    set_pose_sub_ = pnh.subscribe<geometry_msgs::Pose2D>("set_pose", 1,
+                                                         guard_->member("set_pose", &SimulatorNodelet::setPose, this));
     if (publish_clock_)
       clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 1);
     joint_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
@@ -324,7 +332,7 @@ private:
       if (elapsed_s + 1e-6 >= next_frame_s)
       {
         if (images_wanted)
-          publishImages(sim_time, state);
+          guard_->run("render", [&] { publishImages(sim_time, state); });  // the loop thread must not die
         // Frames missed while the loop lagged (wall clock) are skipped, not rendered in a burst.
         while (next_frame_s <= elapsed_s + 1e-6)
           next_frame_s += frame_period_s;
@@ -521,6 +529,7 @@ private:
 
   std::atomic<bool> running_{ false };
   std::thread loop_;
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   ros::Subscriber pan_sub_, tilt_sub_, cmd_vel_sub_, set_pose_sub_;
   ros::Publisher clock_pub_, joint_pub_, odom_pub_, true_pose_pub_, contact_pub_, initial_pose_pub_;
   ros::Publisher left_image_pub_, right_image_pub_, left_info_pub_, right_info_pub_, projector_pub_, depth_pub_;

@@ -15,6 +15,7 @@
 #include <ros/ros.h>
 
 #include "trinocular_nbv/core/stripe_triangulator.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/config_loaders.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/input_health.h"
@@ -31,6 +32,7 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
 
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try
@@ -59,21 +61,25 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
     {
       approximate_sync_ptr_ = std::make_unique<message_filters::Synchronizer<ApproximatePolicy>>(
           ApproximatePolicy(queue_size_), left_image_sub_, left_info_sub_, right_image_sub_, right_info_sub_);
-      approximate_sync_ptr_->registerCallback(&StripeTriangulationNodelet::pairCallback, this);
+      approximate_sync_ptr_->registerCallback(&StripeTriangulationNodelet::guardedPairCallback, this);
     }
     else
     {
       exact_sync_ = std::make_unique<message_filters::Synchronizer<ExactPolicy>>(
           ExactPolicy(queue_size_), left_image_sub_, left_info_sub_, right_image_sub_, right_info_sub_);
-      exact_sync_->registerCallback(&StripeTriangulationNodelet::pairCallback, this);
+      exact_sync_->registerCallback(&StripeTriangulationNodelet::guardedPairCallback, this);
     }
     // Counts left images so that pairs the synchronizer never completes show in the diagnostics.
-    left_image_sub_.registerCallback(&StripeTriangulationNodelet::countLeftImage, this);
-    projector_sub_ = nh.subscribe("trinocular/projector_info", 1, &StripeTriangulationNodelet::projectorCallback, this);
+    left_image_sub_.registerCallback(boost::function<void(const Image::ConstPtr&)>(
+        guard_->member("left image count", &StripeTriangulationNodelet::countLeftImage, this)));
+    projector_sub_ = nh.subscribe<ProjectorInfo>("trinocular/projector_info", 1,
+                                                 guard_->member("trinocular/projector_info",
+                                                                &StripeTriangulationNodelet::projectorCallback, this));
 
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("trinocular_sensor");
     updater_->add("stripe triangulation", this, &StripeTriangulationNodelet::diagnose);
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
     rate_ = std::make_unique<diagnostic_updater::FrequencyStatus>(
         diagnostic_updater::FrequencyStatusParam(&min_rate_hz_, &max_rate_hz_, 0.5, 10));
     updater_->add(*rate_);
@@ -135,6 +141,13 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
     std::lock_guard<std::mutex> lock(calibration_mutex_);
     projector_ = std::make_unique<ProjectorCalibration>(std::move(projector));
     triangulator_.reset();
+  }
+
+  // message_filters' synchronizers take member functions, not callables of four arguments.
+  void guardedPairCallback(const Image::ConstPtr& left, const CameraInfo::ConstPtr& left_info,
+                           const Image::ConstPtr& right, const CameraInfo::ConstPtr& right_info)
+  {
+    guard_->run("stereo pair", [&] { pairCallback(left, left_info, right, right_info); });
   }
 
   void pairCallback(const Image::ConstPtr& left, const CameraInfo::ConstPtr& left_info, const Image::ConstPtr& right,
@@ -290,6 +303,7 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
   std::uint64_t left_images_ = 0, synchronized_pairs_ = 0;
   InputHealth health_;
 
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   message_filters::Subscriber<Image> left_image_sub_, right_image_sub_;
   message_filters::Subscriber<CameraInfo> left_info_sub_, right_info_sub_;
   std::unique_ptr<message_filters::Synchronizer<ExactPolicy>> exact_sync_;

@@ -30,6 +30,7 @@
 #include "trinocular_nbv/LocalMap.h"
 #include "trinocular_nbv/core/pan_tilt_head.h"
 #include "trinocular_nbv/core/view_sweep.h"
+#include "trinocular_nbv/ros/callback_guard.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/input_health.h"
 
@@ -89,6 +90,7 @@ public:
 private:
   void onInit() override
   {
+    guard_ = std::make_unique<CallbackGuard>(getName());
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try
@@ -149,6 +151,7 @@ private:
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("pan_tilt_head");
     updater_->add("view acquisition", this, &ViewAcquisitionNodelet::diagnose);
+    updater_->add("callbacks", guard_.get(), &CallbackGuard::report);
     // force_update: update() waits for its next ROS-time period, which never comes after time went backwards.
     diagnostics_timer_ =
         nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->force_update(); });
@@ -157,9 +160,17 @@ private:
     tilt_pub_ = nh.advertise<std_msgs::Float64>("head/tilt/command", 1);
     local_map_pub_ = nh.advertise<LocalMap>("local_map", 1);
     local_map_cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("local_map/cloud", 1);
-    joint_sub_ = nh.subscribe("joint_states", 50, &ViewAcquisitionNodelet::jointStates, this);
+    joint_sub_ = nh.subscribe<sensor_msgs::JointState>("joint_states", 50,
+                                                       guard_->member("joint_states",
+                                                                      &ViewAcquisitionNodelet::jointStates, this));
     server_ = std::make_unique<actionlib::SimpleActionServer<AcquireViewAction>>(
-        nh, "acquire_view", [this](const AcquireViewGoalConstPtr& goal) { execute(*goal); }, false);
+        nh, "acquire_view",
+        [this](const AcquireViewGoalConstPtr& goal)
+        {
+          if (!guard_->run("acquire_view", [&] { execute(*goal); }) && server_->isActive())
+            server_->setAborted(AcquireViewResult(), "an exception ended the sweep (see the log and diagnostics)");
+        },
+        false);
     server_->start();
   }
 
@@ -289,10 +300,12 @@ private:
       clouds_.clear();
       frame_stamps_.clear();
     }
-    cloud_sub_ = getNodeHandle().subscribe("trinocular/points_filtered", config_.clouds_per_view + 2,
-                                           &ViewAcquisitionNodelet::cloudCallback, this);
-    frame_sub_ = getNodeHandle().subscribe("trinocular/left/camera_info", config_.empty_view_frames + 2,
-                                           &ViewAcquisitionNodelet::frameCallback, this);
+    cloud_sub_ = getNodeHandle().subscribe<Cloud>("trinocular/points_filtered", config_.clouds_per_view + 2,
+                                                  guard_->member("trinocular/points_filtered",
+                                                                 &ViewAcquisitionNodelet::cloudCallback, this));
+    frame_sub_ = getNodeHandle().subscribe<sensor_msgs::CameraInfo>(
+        "trinocular/left/camera_info", config_.empty_view_frames + 2,
+        guard_->member("trinocular/left/camera_info", &ViewAcquisitionNodelet::frameCallback, this));
     std::size_t empty_views = 0;
     std::unique_ptr<LocalMapAssembler> assembler;
     Eigen::Isometry3d T_odom_local = Eigen::Isometry3d::Identity();
@@ -566,6 +579,7 @@ private:
 
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   ros::Subscriber joint_sub_, cloud_sub_, frame_sub_;
   ros::Publisher pan_pub_, tilt_pub_, local_map_pub_, local_map_cloud_pub_;
   std::unique_ptr<actionlib::SimpleActionServer<AcquireViewAction>> server_;
