@@ -486,8 +486,9 @@ std::string CandidateGeneratorConfig::validate() const
   const auto nonNegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
   if (min_segment_cells < 1)
     return "min_segment_cells must be at least 1";
-  if (!positive(max_segment_extent_m))
-    return "max_segment_extent_m must be positive";
+  // Pieces shorter than a centimetre are no segments; splitting into them would make millions.
+  if (!(max_segment_extent_m >= 0.01) || !std::isfinite(max_segment_extent_m))
+    return "max_segment_extent_m must be at least 0.01 m";
   if (standoff_distances_m.empty())
     return "standoff_distances_m must not be empty";
   for (double d : standoff_distances_m)
@@ -505,8 +506,9 @@ std::string CandidateGeneratorConfig::validate() const
     return "min_line_angle_rad must be in (0, pi / 2]";
   if (!positive(max_range_m))
     return "max_range_m must be positive";
-  if (!positive(fov_rad) || fov_rad > kTwoPi + 1e-9)
-    return "fov_rad must be in (0, 2 pi]";
+  // A narrower wedge is no sensor, and its ceil(4 pi / fov_rad) headings per pose would be millions.
+  if (!(fov_rad >= kMinFovRad) || fov_rad > kTwoPi + 1e-9)
+    return "fov_rad must be in [1 deg, 2 pi]";
   if (!positive(min_visible_length_m))
     return "min_visible_length_m must be positive";
   if (!nonNegative(corner_max_gap_m))

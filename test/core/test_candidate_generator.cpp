@@ -127,6 +127,8 @@ TEST(CandidateGenerator, InvalidConfigRefused)
   c = CandidateGeneratorConfig();
   c.fov_rad = 7.0;
   EXPECT_THROW(CandidateGenerator{c}, std::invalid_argument);
+  c.fov_rad = 1e-9;  // found by fuzz_planner_config: its headings overflowed an int
+  EXPECT_THROW(CandidateGenerator{c}, std::invalid_argument);
   c = CandidateGeneratorConfig();
   c.min_line_angle_rad = 0.0;
   EXPECT_THROW(CandidateGenerator{c}, std::invalid_argument);

@@ -799,8 +799,10 @@ TEST(GridNavigator, OptimisedSearchesEqualPlainReference)
     for (int s = 0; s < 2; ++s)
     {
       const auto [sx, sy] = valid[pick(rng)];
-      const Eigen::Vector2d start((sx + within(rng)) * g.resolution_m + g.origin_x_m,
-                                  (sy + within(rng)) * g.resolution_m + g.origin_y_m);
+      // Drawn one by one: the order of a call's arguments is the compiler's.
+      const double start_fy = within(rng), start_fx = within(rng);
+      const Eigen::Vector2d start((sx + start_fx) * g.resolution_m + g.origin_x_m,
+                                  (sy + start_fy) * g.resolution_m + g.origin_y_m);
       GridNavigator forwards = nav, backwards = nav;
       ASSERT_TRUE(forwards.setRobot(start));
       ASSERT_TRUE(backwards.setRobot(start));
@@ -813,23 +815,41 @@ TEST(GridNavigator, OptimisedSearchesEqualPlainReference)
       for (int q = 0; q < 60; ++q)
       {
         const auto [gx, gy] = valid[pick(rng)];
+        const double fy = within(rng), fx = within(rng);
         goals.emplace_back(static_cast<int>(g.index(gx, gy)),
-                           Eigen::Vector2d((gx + within(rng)) * g.resolution_m + g.origin_x_m,
-                                           (gy + within(rng)) * g.resolution_m + g.origin_y_m));
+                           Eigen::Vector2d((gx + fx) * g.resolution_m + g.origin_x_m,
+                                           (gy + fy) * g.resolution_m + g.origin_y_m));
       }
-      std::vector<double> lengths_forwards, lengths_backwards(goals.size());
+      std::vector<Positioning> forwards_results, backwards_results(goals.size());
       for (const auto& goal : goals)
-        lengths_forwards.push_back(forwards.checkPositioning(pose(goal.second.x(), goal.second.y())).path_length_m);
+        forwards_results.push_back(forwards.checkPositioning(pose(goal.second.x(), goal.second.y())));
       for (std::size_t q = goals.size(); q-- > 0;)
-        lengths_backwards[q] = backwards.checkPositioning(pose(goals[q].second.x(), goals[q].second.y())).path_length_m;
+        backwards_results[q] = backwards.checkPositioning(pose(goals[q].second.x(), goals[q].second.y()));
       for (std::size_t q = 0; q < goals.size(); ++q)
       {
         const auto& [goal, goal_m] = goals[q];
-        const double want = std::isfinite(reference.cost[goal]) ? reference.pathLength(start, goal, goal_m)
-                                                                 : std::numeric_limits<double>::infinity();
-        EXPECT_EQ(lengths_forwards[q], want) << c.width << "x" << c.height << " goal " << q;
-        EXPECT_EQ(lengths_backwards[q], want) << c.width << "x" << c.height << " goal " << q;
-        compared += std::isfinite(want);
+        const Positioning& f = forwards_results[q];
+        const Positioning& b = backwards_results[q];
+        if (std::isfinite(reference.cost[goal]))
+        {
+          const double want = reference.pathLength(start, goal, goal_m);
+          EXPECT_EQ(f.path_length_m, want) << c.width << "x" << c.height << " goal " << q;
+          EXPECT_EQ(b.path_length_m, want) << c.width << "x" << c.height << " goal " << q;
+          ++compared;
+          continue;
+        }
+        // A valid goal cell the robot cannot reach: positioning tries positions around it, the same either way.
+        EXPECT_EQ(f.accepted, b.accepted) << c.width << "x" << c.height << " goal " << q;
+        EXPECT_EQ(f.path_length_m, b.path_length_m) << c.width << "x" << c.height << " goal " << q;
+        if (f.accepted)
+        {
+          int ix = 0, iy = 0;
+          g.cellOf(f.pose.x_m, f.pose.y_m, &ix, &iy);
+          EXPECT_GT(f.shift_m, 0.0);
+          EXPECT_TRUE(std::isfinite(reference.cost[g.index(ix, iy)])) << "shifted to an unreachable cell";
+          EXPECT_EQ(f.path_length_m, reference.pathLength(start, static_cast<int>(g.index(ix, iy)),
+                                                          Eigen::Vector2d(f.pose.x_m, f.pose.y_m)));
+        }
       }
     }
   }

@@ -149,6 +149,8 @@ void fillRect(PlanningGrid* g, int x0, int y0, int x1, int y1, int8_t value)
  * A random indoor map of 8 m x 8 m: rooms divided by walls with doors, boxes, oblique walls drawn as the
  * mapper draws them (quarter-cell samples), single-cell clutter, and unseen blobs (walls in them unknown too).
  */
+constexpr std::size_t kMinCellsForWorstPose = 50;
+
 PlanningGrid randomMap(std::mt19937* rng)
 {
   const int n = 160;
@@ -455,7 +457,7 @@ struct Agreement
 {
   double union_cells = 0.0;
   double common_cells = 0.0;
-  double worst_pose = 1.0;        // smallest per-pose |V intersect V_oracle| / |V union V_oracle|
+  double worst_pose = 1.0;  // smallest per-pose |V intersect V_oracle| / |V union V_oracle|, views of 50 cells or more
   double worst_gain_error = 0.0;  // largest |A - A_oracle| / A_oracle over poses with A_oracle >= 200
   int poses = 0;
   int unexplained = 0;  // disagreements that are not the oracle missing a clipped corner
@@ -525,7 +527,9 @@ Agreement compareWithOracle(const ViewPredictorConfig& c, unsigned seed, int map
           ++a.unexplained;
       a.union_cells += static_cast<double>(both.size());
       a.common_cells += common;
-      a.worst_pose = std::min(a.worst_pose, common / static_cast<double>(both.size()));
+      // A view of a few cells (a wall just beyond min_range_m) swings its ratio by a quarter per clipped corner.
+      if (both.size() >= kMinCellsForWorstPose)
+        a.worst_pose = std::min(a.worst_pose, common / static_cast<double>(both.size()));
       const double gain = predictor.gain(prepared, p);
       EXPECT_EQ(gain, static_cast<double>(countU(g, fast))) << "gain must count the U cells it lists";
       const double oracle_gain = countU(g, oracle);

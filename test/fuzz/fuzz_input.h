@@ -27,7 +27,8 @@ public:
     static_assert(std::is_trivially_copyable<T>::value, "plain values only");
     T value{};
     const std::size_t n = std::min(sizeof(T), size_);
-    std::memcpy(&value, data_, n);
+    if (n > 0)  // an empty input may come as a null pointer
+      std::memcpy(&value, data_, n);
     data_ += n;
     size_ -= n;
     return value;

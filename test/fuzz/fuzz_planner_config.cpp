@@ -1,7 +1,8 @@
 // The planner's parameters as loadNextViewPlannerConfig() reads them (config/planner.yaml's keys), each its
 // default, a multiple of it, an extreme or raw bytes, and the AHP matrix: NextViewPlannerConfig::validate() and
 // the planner's constructor refuse a bad set with std::invalid_argument; a set they accept must plan on a small
-// map (a room, half seen) without a crash, a sanitizer report or a goal with non-finite values.
+// map (a room, half seen) without a crash, a sanitizer report or a goal with non-finite values, or refuse the map
+// for the one documented reason that depends on it (a sensor range over 1000 prediction cells of its resolution).
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -128,7 +129,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
     return 0;
   }
   static const PlanningGrid grid = fuzz::halfSeenRoom();
-  const ViewPlan plan = planner->plan(grid, Pose2D{ -1.0, 0.0, 0.0 }, PlanRequest());
+  ViewPlan plan;
+  try
+  {
+    plan = planner->plan(grid, Pose2D{ -1.0, 0.0, 0.0 }, PlanRequest());
+  }
+  catch (const std::invalid_argument&)
+  {
+    // The one refusal that depends on the map: more than 1000 prediction cells of range on this grid.
+    fuzz::require(c.prediction.max_range_m / (grid.resolution_m * c.prediction.coarsening) > 1000.0);
+    return 0;
+  }
   if (plan.chosen)
   {
     const Pose2D& goal = plan.candidates.at(*plan.chosen).pose;

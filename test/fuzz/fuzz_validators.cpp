@@ -97,7 +97,8 @@ void checkLocalMap(FuzzInput* in)
     origin.z = in->take<double>();
     msg.view_origins.push_back(origin);
   }
-  if (in->take<uint8_t>() & 1)
+  const bool one_origin_short = in->take<uint8_t>() & 1;
+  if (one_origin_short && !msg.view_origins.empty())
     msg.view_origins.pop_back();
   msg.pose.position.x = in->take<double>();
   msg.pose.orientation.w = in->take<uint8_t>() & 1 ? 1.0 : in->take<double>();

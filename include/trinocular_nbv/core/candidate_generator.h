@@ -15,6 +15,9 @@
 namespace trinocular_nbv
 {
 
+/// Narrowest predicted view a CandidateGeneratorConfig accepts: 1 deg [rad].
+constexpr double kMinFovRad = M_PI / 180.0;
+
 /// @brief Settings of the candidate generator (ALGORITHM.md section 4, step 1); lengths in the map frame.
 struct CandidateGeneratorConfig
 {
@@ -36,8 +39,8 @@ struct CandidateGeneratorConfig
   // Localization candidates S_l.
   double min_line_angle_rad = M_PI / 6.0;  ///< two lines at least this far from parallel are non-parallel [rad]
   double max_range_m = 3.0;                ///< predicted view: line points farther away are not seen [m]
-  /// Predicted view: a wedge of this width centred on the heading; 2 pi (the default) is the full circle the
-  /// head covers by panning +-2.7 rad [rad]
+  /// Predicted view: a wedge of this width centred on the heading, from kMinFovRad (1 deg) to 2 pi (the
+  /// default, the full circle the head covers by panning +-2.7 rad) [rad]
   double fov_rad = 2.0 * M_PI;
   double min_visible_length_m = 0.4;  ///< a line counts as in view when at least this much of it is seen [m]
   double corner_max_gap_m = 0.3;      ///< two lines form a corner when their intersection is this near both [m]

@@ -102,8 +102,9 @@ public:
    * @param[in] grid the current map
    * @param[in] robot the robot's pose [m, rad, map frame]
    * @param[in] request target, blacklist, localization only
-   * @throws std::invalid_argument on a malformed grid, a non-finite pose, target or blacklist entry, or a
-   * negative blacklist radius
+   * @throws std::invalid_argument on a malformed grid, a non-finite pose, target or blacklist entry, a
+   * negative blacklist radius, or a sensor range of more than 1000 prediction cells at the grid's resolution
+   * (prediction.max_range_m / (resolution_m * prediction.coarsening); raise coarsening)
    */
   ViewPlan plan(const PlanningGrid& grid, const Pose2D& robot, const PlanRequest& request = PlanRequest()) const;
 
