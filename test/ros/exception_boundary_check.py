@@ -28,7 +28,7 @@ class ExceptionBoundaryTest(unittest.TestCase):
         rospy.Subscriber('/diagnostics', DiagnosticArray, self._on_diagnostics, queue_size=50)
         self.pub = rospy.Publisher('/throwing_probe/in', String, queue_size=10)
         self.assertTrue(wait_for(lambda: self.pub.get_num_connections() > 0, 60.0), 'the probe did not subscribe')
-        loaded = wait_for(lambda: set(PIPELINE) <= set(manager_alive() or []) and manager_alive(), 60.0)
+        loaded = wait_for(lambda: set(PIPELINE) <= set(manager_alive() or []), 60.0)
         self.assertTrue(loaded, 'the pipeline did not load: %s' % manager_alive())
 
     def _on_echo(self, msg):
@@ -64,8 +64,11 @@ class ExceptionBoundaryTest(unittest.TestCase):
             self.assertLessEqual(set(PIPELINE), set(nodelets), '%s: nodelets lost: %s' %
                                  (fault, sorted(set(PIPELINE) - set(nodelets))))
             self.assertTrue(self.echoed('after ' + fault, 2.0), '%s: a valid input afterwards was not processed' % fault)
-        counts = [kv.value for s in self.statuses for kv in s.values if kv.key == 'callback exceptions']
-        self.assertEqual(counts[-1], '6', 'exceptions counted: %s' % counts[-1:])
+        # Every fault was taken before the last echo; the next diagnostics (every 0.5 s) count all six.
+        def counted():
+            with self.lock:
+                return [kv.value for s in self.statuses for kv in s.values if kv.key == 'callback exceptions'][-1:]
+        self.assertTrue(wait_for(lambda: counted() == ['6'], 3.0), 'exceptions counted: %s' % counted())
 
 
 if __name__ == '__main__':
