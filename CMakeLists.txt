@@ -11,13 +11,14 @@ option(TRINOCULAR_WERROR "Treat warnings as errors" OFF)
 if(TRINOCULAR_WERROR)
   add_compile_options(-Werror)
 endif()
-# scripts/test --sanitize: everything built with AddressSanitizer and UndefinedBehaviorSanitizer, any report fatal.
+# scripts/sanitize: everything built with AddressSanitizer and UndefinedBehaviorSanitizer, any report fatal.
 option(TRINOCULAR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(TRINOCULAR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
-# scripts/fuzz: the libFuzzer harnesses of test/fuzz, and coverage instrumentation of the code they reach (clang).
+# scripts/sanitize also fuzzes: the libFuzzer harnesses of test/fuzz, and coverage instrumentation of the code
+# they reach (clang).
 option(TRINOCULAR_FUZZ "Build the libFuzzer harnesses (needs clang and TRINOCULAR_SANITIZE)" OFF)
 if(TRINOCULAR_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT TRINOCULAR_SANITIZE)
@@ -153,7 +154,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_callback_guard test/ros/test_callback_guard.cpp)
   target_link_libraries(test_callback_guard trinocular_nbv_ros GTest::gtest_main)
 
-  # The fuzz harnesses of test/fuzz, replayed over their seed inputs and past crashes (scripts/fuzz fuzzes them).
+  # The fuzz harnesses of test/fuzz, replayed over their seed inputs and past crashes (scripts/sanitize fuzzes them).
   set(FUZZ_HARNESSES world stripe_detector validators planner_config)
   foreach(h ${FUZZ_HARNESSES})
     catkin_add_gtest(test_fuzz_${h} test/fuzz/fuzz_${h}.cpp test/fuzz/fuzz_replay_test.cpp)
