@@ -153,6 +153,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_map_conversions trinocular_nbv_ros GTest::gtest_main)
   catkin_add_gtest(test_callback_guard test/ros/test_callback_guard.cpp)
   target_link_libraries(test_callback_guard trinocular_nbv_ros GTest::gtest_main)
+  catkin_add_gtest(test_latest_only_worker test/ros/test_latest_only_worker.cpp)
+  target_link_libraries(test_latest_only_worker GTest::gtest_main)
 
   # The fuzz harnesses of test/fuzz, replayed over their seed inputs and past crashes (scripts/sanitize fuzzes them).
   set(FUZZ_HARNESSES world stripe_detector validators planner_config)
@@ -171,15 +173,17 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
 
   # Test-only nodelets: one reports the address of every message it receives (zero-copy check), one throws from
-  # its callback (exception boundary).
-  add_library(trinocular_nbv_test_nodelets test/ros/zero_copy_probe.cpp test/ros/throwing_probe.cpp)
+  # its callback (exception boundary), two make load (a fast image source and a slow cloud consumer).
+  add_library(trinocular_nbv_test_nodelets test/ros/zero_copy_probe.cpp test/ros/throwing_probe.cpp
+    test/ros/load_probes.cpp)
   target_link_libraries(trinocular_nbv_test_nodelets trinocular_nbv_ros ${catkin_LIBRARIES})
   add_dependencies(trinocular_nbv_test_nodelets ${catkin_EXPORTED_TARGETS})
 
   foreach(t plugins accuracy accuracy_distorted zero_copy bad_input_triangulation bad_input_filter sensor_sim_hz
           view_acquisition bad_input_acquisition mapping bad_input_mapping sim_base localization
           bad_input_localization rejection_kidnap rejection_featureless planner navigation exploration
-          exploration_faults exploration_unreachable_target replay rviz_screenshot driven_route exception_boundary)
+          exploration_faults exploration_unreachable_target replay rviz_screenshot driven_route exception_boundary
+          load clock_loop kidnap_lost)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

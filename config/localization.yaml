@@ -26,6 +26,15 @@ scan_cell_m: 0.02
 # Least points of a scan cell that counts: a surface puts dozens of points into a cell, a wrong stereo match
 # scatters single ones. Default 3.
 min_cell_points: 3
+# A rejected local map is a misfit when at least misfit_min_free_fraction of its obstacle points, placed at
+# the odometry guess, lie deep in space the map holds free (every cell within misfit_margin_m [m] free):
+# walls where the map saw none, as after a kidnap; a featureless view, a view of new ground or a guess a few
+# cm off is none. Defaults 0.2, 0.15.
+misfit_min_free_fraction: 0.2
+misfit_margin_m: 0.15
+# Misfits in a row after which the localization reports LOST (ERROR diagnostic, `lost` in the report) until
+# a local map fits again or an initial pose is given. One may have a passing cause. 0: never. Default 2.
+lost_after_misfits: 2
 
 # MRPT ICP (classic point-to-point, shrinking thresholds).
 # Iteration cap of all threshold stages together. Default 200.

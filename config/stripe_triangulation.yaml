@@ -2,7 +2,7 @@
 
 # Synchronize left/right images and camera_info by approximate instead of exact stamps. Default false.
 approximate_sync: false
-# Synchronizer queue per input [messages]. Default 5.
+# Subscriber and synchronizer queue per input [messages]. Default 5.
 queue_size: 5
 # Largest left/right stamp difference accepted (with approximate_sync) [s]. Default 0.005.
 max_pair_offset_s: 0.005

@@ -26,6 +26,9 @@
          robot about 2.6 cm off sideways after 1.2 m, 10 cm after 3 m, against a clearance of 5 cm): a drive
          stops after max_leg_m since the last scan for a sweep to localize, then plans again. 0: never [m]. -->
     <param name="max_leg_m" value="1.2"/>
+    <!-- When the localization reports LOST, planning pauses until an initial pose arrives on initialpose;
+         after this long without one the exploration fails [s, wall time]. -->
+    <param name="lost_timeout_s" value="300.0"/>
     <!-- Views within this distance of an aborted goal are not chosen again [m]. -->
     <param name="blacklist_radius_m" value="0.5"/>
     <!-- This many aborted goals in a row end the exploration (no reachable view). -->

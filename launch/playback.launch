@@ -2,7 +2,7 @@
      /use_sim_time): stripe triangulation, cloud filter, view acquisition (sweeping on the recorded acquire_view
      goals), localization and mapping in one manager. The recorded /tf is relayed without map -> odom, which
      the localization broadcasts again; /tf_static and the latched topics are replayed as recorded.
-       roslaunch trinocular_nbv playback.launch bag:=FILE [rate:=1.0] [rviz:=true] -->
+       roslaunch trinocular_nbv playback.launch bag:=FILE [rate:=1.0] [loop:=true] [rviz:=true] -->
 <launch>
   <!-- The bag to play (required; empty only for the launch file checks). -->
   <arg name="bag" default=""/>
@@ -10,6 +10,8 @@
   <arg name="rate" default="1.0"/>
   <!-- Wall seconds between advertising the bag's topics and playing them, for the pipeline to come up. -->
   <arg name="start_delay_s" default="5.0"/>
+  <!-- Play the bag again and again: the clock jumps back at every start, and the pipeline resets its state. -->
+  <arg name="loop" default="false"/>
   <!-- Start paused; the player's pause_playback service (std_srvs/SetBool, false) starts it. -->
   <arg name="paused" default="false"/>
   <!-- Child frames of the recorded tf that the pipeline broadcasts itself. -->
@@ -19,6 +21,8 @@
 
   <arg if="$(arg paused)" name="pause_option" value="--pause"/>
   <arg unless="$(arg paused)" name="pause_option" value=""/>
+  <arg if="$(arg loop)" name="loop_option" value="--loop"/>
+  <arg unless="$(arg loop)" name="loop_option" value=""/>
 
   <param name="/use_sim_time" value="true"/>
   <param name="robot_description" textfile="$(find trinocular_nbv)/urdf/trinocular_robot.urdf"/>
@@ -47,7 +51,7 @@
     <rosparam param="remove_child_frames" subst_value="true">$(arg remove_child_frames)</rosparam>
   </node>
   <node pkg="rosbag" type="play" name="player" output="screen"
-        args="--clock --rate=$(arg rate) --delay=$(arg start_delay_s) $(arg pause_option)
+        args="--clock --rate=$(arg rate) --delay=$(arg start_delay_s) $(arg pause_option) $(arg loop_option)
               $(arg bag) /tf:=/tf_recorded"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find trinocular_nbv)/rviz/exploration.rviz"/>

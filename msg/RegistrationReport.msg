@@ -9,6 +9,16 @@ bool accepted
 string reason
 # True when the global map was empty: the local map was placed at its odometry pose, not registered
 bool bootstrap
+# When rejected: the share of the local map's obstacle points that, at the odometry guess, lie deep in space
+# the map holds free (0 otherwise); a misfit when at least ~misfit_min_free_fraction: walls where the map saw
+# none, a sign the pose is wrong (a featureless view or one of new ground is no misfit)
+float64 free_fraction_at_guess
+bool misfit
+# Misfits in a row, this one included
+uint32 consecutive_misfits
+# True once ~lost_after_misfits misfits came in a row: the pose is not trusted, planning should stop until a
+# local map fits again or an initial pose is given
+bool lost
 # Registered base pose at capture in the map frame; the odometry guess when rejected or bootstrap.
 # Covariance over (x, y, z, roll, pitch, yaw), row-major; z, roll and pitch are not estimated (large).
 geometry_msgs/PoseWithCovariance pose

@@ -7,4 +7,12 @@
          base_class_type="nodelet::Nodelet">
     <description>Test only: throws from its callback on request, behind the package's CallbackGuard.</description>
   </class>
+  <class name="trinocular_nbv_test/frame_injector" type="trinocular_nbv_test::FrameInjectorNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Test only: republishes the simulator's newest stereo set at a requested rate, freshly stamped.</description>
+  </class>
+  <class name="trinocular_nbv_test/slow_consumer" type="trinocular_nbv_test::SlowConsumerNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Test only: a subscriber of trinocular/points that takes ~delay_s per cloud.</description>
+  </class>
 </library>

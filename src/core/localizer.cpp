@@ -1,8 +1,12 @@
 #include "trinocular_nbv/core/localizer.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 #include <utility>
+
+#include <Eigen/Geometry>
 
 #include "trinocular_nbv/core/local_map.h"
 
@@ -18,6 +22,27 @@ const LocalizerConfig& validated(const LocalizerConfig& config)
   if (!error.empty())
     throw std::invalid_argument("localizer: " + error);
   return config;
+}
+
+/// The share of points_local, placed at pose, whose neighbourhood (the point and four points margin_m away) is
+/// all free.
+double deepInFreeFraction(const std::vector<Eigen::Vector2d>& points_local, const Pose2D& pose,
+                          const FreeSpaceQuery& is_free, double margin_m)
+{
+  if (!is_free || points_local.empty())
+    return 0.0;
+  const Eigen::Vector2d offsets[] = { { 0.0, 0.0 }, { margin_m, 0.0 }, { -margin_m, 0.0 }, { 0.0, margin_m },
+                                      { 0.0, -margin_m } };
+  const Eigen::Rotation2Dd rotation(pose.yaw_rad);
+  const Eigen::Vector2d translation(pose.x_m, pose.y_m);
+  std::size_t deep = 0;
+  for (const Eigen::Vector2d& p : points_local)
+  {
+    const Eigen::Vector2d q = rotation * p + translation;
+    deep += std::all_of(std::begin(offsets), std::end(offsets),
+                        [&](const Eigen::Vector2d& d) { return is_free(q + d); });
+  }
+  return static_cast<double>(deep) / static_cast<double>(points_local.size());
 }
 
 }  // namespace
@@ -47,6 +72,12 @@ std::string LocalizerConfig::validate() const
     return "scan_cell_m must be positive";
   if (min_cell_points < 1)
     return "min_cell_points must be at least 1";
+  if (!(misfit_min_free_fraction > 0.0 && misfit_min_free_fraction <= 1.0))
+    return "misfit_min_free_fraction must be in (0, 1]";
+  if (!(std::isfinite(misfit_margin_m) && misfit_margin_m >= 0.0))
+    return "misfit_margin_m must be zero or positive";
+  if (lost_after_misfits < 0)
+    return "lost_after_misfits must be zero or positive";
   return "";
 }
 
@@ -59,6 +90,7 @@ void Localizer::setInitialPose(const Pose2D& map_base, const Pose2D& odom_base, 
   map_from_odom_ = initial_map_from_odom_;
   initial_covariance_ = covariance;
   initialized_ = true;
+  clearMisfits();
   ++epoch_;
 }
 
@@ -67,6 +99,7 @@ void Localizer::reset()
   std::lock_guard<std::mutex> lock(mutex_);
   map_from_odom_ = initial_map_from_odom_;
   has_last_stamp_ = false;
+  clearMisfits();
   ++epoch_;
 }
 
@@ -79,6 +112,7 @@ bool Localizer::checkStamp(double stamp_s, double* last_stamp_s)
     if (last_stamp_s)
       *last_stamp_s = last_stamp_s_;
     map_from_odom_ = initial_map_from_odom_;
+    clearMisfits();
     ++epoch_;
   }
   has_last_stamp_ = true;
@@ -91,6 +125,20 @@ bool Localizer::mapFromOdom(Pose2D* map_from_odom) const
   std::lock_guard<std::mutex> lock(mutex_);
   *map_from_odom = map_from_odom_;
   return initialized_;
+}
+
+void Localizer::clearMisfits()
+{
+  consecutive_misfits_ = 0;
+  lost_ = false;
+}
+
+bool Localizer::lost(int* consecutive_misfits) const
+{
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (consecutive_misfits)
+    *consecutive_misfits = consecutive_misfits_;
+  return lost_;
 }
 
 LocalizationResult Localizer::localize(const std::vector<MapFrame>& frames_local, const Pose2D& odom_base,
@@ -107,6 +155,8 @@ LocalizationResult Localizer::localize(const std::vector<MapFrame>& frames_local
     epoch = epoch_;
     result.map_from_odom = map_from_odom_;
     result.covariance = initial_covariance_;
+    result.consecutive_misfits = consecutive_misfits_;
+    result.lost = lost_;
   }
   result.guess_map_base = composePoses(result.map_from_odom, odom_base);
   result.pose_map_base = result.guess_map_base;
@@ -146,7 +196,23 @@ LocalizationResult Localizer::localize(const std::vector<MapFrame>& frames_local
   {
     r = registration_.registerLocalMap(reference, points_local, result.guess_map_base);
     if (!r.accepted)
+    {
+      result.free_fraction_at_guess =
+          deepInFreeFraction(points_local, result.guess_map_base, reference.is_free, config_.misfit_margin_m);
+      result.misfit = result.free_fraction_at_guess >= config_.misfit_min_free_fraction;
+      if (result.misfit)
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (epoch == epoch_)
+        {
+          ++consecutive_misfits_;
+          lost_ = lost_ || (config_.lost_after_misfits > 0 && consecutive_misfits_ >= config_.lost_after_misfits);
+        }
+        result.consecutive_misfits = consecutive_misfits_;
+        result.lost = lost_;
+      }
       return reject(r.reason);
+    }
     result.pose_map_base = r.pose_map;
     result.covariance = r.covariance;
   }
@@ -160,6 +226,9 @@ LocalizationResult Localizer::localize(const std::vector<MapFrame>& frames_local
   if (!result.bootstrap)
     map_from_odom_ = composePoses(result.pose_map_base, invertPose(odom_base));
   result.map_from_odom = map_from_odom_;
+  clearMisfits();
+  result.consecutive_misfits = 0;
+  result.lost = false;
   return result;
 }
 

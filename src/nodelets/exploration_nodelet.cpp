@@ -18,6 +18,7 @@
 #include <actionlib/server/simple_action_server.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <move_base_msgs/MoveBaseAction.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
@@ -81,9 +82,11 @@ private:
     pnh.param("max_consecutive_aborts", max_consecutive_aborts_, max_consecutive_aborts_);
     pnh.param("server_timeout_s", server_timeout_s_, server_timeout_s_);
     pnh.param("max_leg_m", max_leg_m_, max_leg_m_);
+    pnh.param("lost_timeout_s", lost_timeout_s_, lost_timeout_s_);
     const std::string reason = navigation_config_.validate();
     if (!reason.empty() || map_frame_.empty() || base_frame_.empty() || !(view_timeout_s_ > 0.0) ||
-        !(navigation_timeout_s_ > 0.0) || !(server_timeout_s_ > 0.0) || !(blacklist_radius_m_ > 0.0) ||
+        !(navigation_timeout_s_ > 0.0) || !(server_timeout_s_ > 0.0) || !(lost_timeout_s_ > 0.0) ||
+        !(blacklist_radius_m_ > 0.0) ||
         max_consecutive_aborts_ < 1 || !(max_leg_m_ >= 0.0) || !std::isfinite(max_leg_m_))
     {
       NODELET_FATAL("exploration not started: invalid parameters (%s; timeouts, blacklist_radius_m and "
@@ -102,6 +105,9 @@ private:
     report_sub_ = nh.subscribe<RegistrationReport>("registration_report", 10,
                                                    guard_->member("registration_report",
                                                                   &ExplorationNodelet::reportCallback, this));
+    // The operator's answer to a lost localization, as RViz's "2D Pose Estimate" sends it.
+    initial_pose_sub_ = nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
+        "initialpose", 1, guard_->member("initialpose", &ExplorationNodelet::initialPoseCallback, this));
     pause_srv_ = pnh.advertiseService("pause", &ExplorationNodelet::pauseService, this);
     resume_srv_ = pnh.advertiseService("resume", &ExplorationNodelet::resumeService, this);
     server_ = std::make_unique<Server>(
@@ -143,6 +149,8 @@ private:
       reports_.erase(reports_.begin());
     report_arrived_.notify_all();
   }
+
+  void initialPoseCallback(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr&) { ++initial_poses_; }
 
   bool pauseService(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response)
   {
@@ -197,6 +205,36 @@ private:
       ros::WallDuration(0.1).sleep();
     }
     return !server_->isPreemptRequested();
+  }
+
+  /// While the localization is lost, a plan would map and drive from a wrong pose: holds the robot until an
+  /// initial pose arrives (the localization takes it too), a cancel, or lost_timeout_s. Returns how the
+  /// exploration ends, or nothing to go on.
+  std::optional<ExplorationEnd> waitWhileLost(const RegistrationReport& report, std::string* error)
+  {
+    NODELET_ERROR("localization lost (%u local maps in a row contradicted the map): planning paused until an initial "
+                  "pose arrives on initialpose (at most %.0f s)",
+                  report.consecutive_misfits, lost_timeout_s_);
+    publishState("paused: localization lost");
+    const std::uint64_t poses_before = initial_poses_;
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(lost_timeout_s_);
+    while (ros::ok() && !shutting_down_)
+    {
+      if (server_->isPreemptRequested())
+        return ExplorationEnd::kCancelled;
+      if (initial_poses_ != poses_before)
+      {
+        NODELET_INFO("initial pose received: exploring on");
+        return std::nullopt;
+      }
+      if (ros::WallTime::now() > deadline)
+      {
+        *error = "localization lost and no initial pose within lost_timeout_s";
+        return ExplorationEnd::kFailed;
+      }
+      ros::WallDuration(0.1).sleep();
+    }
+    return ExplorationEnd::kCancelled;
   }
 
   /// Takes one view and waits for its registration report.
@@ -338,6 +376,11 @@ private:
     *localization_only = !report->accepted;
     NODELET_INFO("localization stop %u: %s", localization_stops_,
                  report->accepted ? "registered" : ("not registered: " + report->reason).c_str());
+    if (report->lost)
+    {
+      *localization_only = false;  // the initial pose is the operator's word
+      return waitWhileLost(*report, error);
+    }
     return std::nullopt;
   }
 
@@ -511,6 +554,13 @@ private:
         if (const std::optional<Pose2D> here = robotPose())
           progress.blacklist(Eigen::Vector2d(here->x_m, here->y_m));
         localization_only = !report->accepted;
+        if (report->lost)
+        {
+          std::string error;
+          if (const std::optional<ExplorationEnd> ended = waitWhileLost(*report, &error))
+            return end(*ended, error);
+          continue;  // a view from the given pose
+        }
         if (!report->accepted)
           NODELET_WARN("view %u not registered (%s): asking for a localization view", progress.views(),
                        report->reason.c_str());
@@ -638,6 +688,7 @@ private:
   static constexpr double kLegStopClearanceM = 0.6;
   double server_timeout_s_ = 60.0;  // wall time
   double max_leg_m_ = 1.2;
+  double lost_timeout_s_ = 300.0;  // wall time
   // The mission's (execute thread only).
   double driven_since_scan_m_ = 0.0;
   std::uint32_t localization_stops_ = 0;
@@ -653,12 +704,13 @@ private:
   std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::WallTimer diagnostics_timer_;
-  ros::Subscriber map_sub_, report_sub_;
+  ros::Subscriber map_sub_, report_sub_, initial_pose_sub_;
   ros::ServiceServer pause_srv_, resume_srv_;
   std::unique_ptr<Server> server_;
   ExploreFeedback feedback_;  // mission thread only
   std::atomic<bool> paused_{ false };
   std::atomic<bool> shutting_down_{ false };
+  std::atomic<std::uint64_t> initial_poses_{ 0 };
 
   std::mutex mutex_;  // guards map_ and reports_
   std::condition_variable report_arrived_;

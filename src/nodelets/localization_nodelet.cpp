@@ -55,10 +55,11 @@ struct GlobalMap
 
   nav_msgs::OccupancyGrid::ConstPtr grid;  // the message itself, not a copy
 
-  bool contains(double x_m, double y_m) const
+  /// True within margin_m of the grid's bounds.
+  bool contains(double x_m, double y_m, double margin_m) const
   {
     const Pose2D p = composePoses(invertPose(origin), Pose2D{x_m, y_m, 0.0});
-    return p.x_m >= 0.0 && p.x_m <= width_m && p.y_m >= 0.0 && p.y_m <= height_m;
+    return p.x_m >= -margin_m && p.x_m <= width_m + margin_m && p.y_m >= -margin_m && p.y_m <= height_m + margin_m;
   }
 
   /// True when the cell containing (x, y) is observed free (0).
@@ -95,6 +96,9 @@ class LocalizationNodelet : public nodelet::Nodelet
       pnh.param("max_obstacle_height_m", config.max_obstacle_height_m, config.max_obstacle_height_m);
       pnh.param("scan_cell_m", config.scan_cell_m, config.scan_cell_m);
       pnh.param("min_cell_points", config.min_cell_points, config.min_cell_points);
+      pnh.param("misfit_min_free_fraction", config.misfit_min_free_fraction, config.misfit_min_free_fraction);
+      pnh.param("misfit_margin_m", config.misfit_margin_m, config.misfit_margin_m);
+      pnh.param("lost_after_misfits", config.lost_after_misfits, config.lost_after_misfits);
       pnh.param("map_frame", map_frame_, map_frame_);
       pnh.param("odom_frame", odom_frame_, odom_frame_);
       pnh.param("base_frame", base_frame_, base_frame_);
@@ -255,6 +259,10 @@ class LocalizationNodelet : public nodelet::Nodelet
     report->accepted = r.accepted;
     report->reason = r.reason;
     report->bootstrap = result.bootstrap;
+    report->free_fraction_at_guess = result.free_fraction_at_guess;
+    report->misfit = result.misfit;
+    report->consecutive_misfits = static_cast<std::uint32_t>(result.consecutive_misfits);
+    report->lost = result.lost;
     toMsg(result.pose_map_base, &report->pose.pose);
     toCovariance6(result.covariance, &report->pose.covariance);
     toMsg(result.guess_map_base, &report->guess);
@@ -291,6 +299,14 @@ class LocalizationNodelet : public nodelet::Nodelet
           "%.3f, %d matched points, smallest eigenvalue %.3f",
           stamp_s, result.pose_map_base.x_m, result.pose_map_base.y_m, result.pose_map_base.yaw_rad * kDeg,
           r.correction_m, r.correction_rad * kDeg, r.goodness, r.matched_points, r.information_eigenvalues(0));
+    else if (result.lost)
+      NODELET_ERROR("local map at %.3f rejected: LOST, %d local maps in a row contradicted the map (kidnapped?); "
+                    "the pose is not trusted until one fits again or an initial pose is given: %s",
+                    stamp_s, result.consecutive_misfits, r.reason.c_str());
+    else if (result.misfit)
+      NODELET_WARN("local map at %.3f rejected, odometry kept; a misfit (%d in a row, %.2f of its points deep in "
+                   "free space at the guess): %s",
+                   stamp_s, result.consecutive_misfits, result.free_fraction_at_guess, r.reason.c_str());
     else
       NODELET_WARN("local map at %.3f rejected, odometry kept: %s", stamp_s, r.reason.c_str());
 
@@ -364,9 +380,10 @@ class LocalizationNodelet : public nodelet::Nodelet
     if (error.empty())
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
-      if (!map_.points->empty() && !map_.contains(pose.position.x, pose.position.y))
+      // A robot exploring may stand on ground it has not mapped yet (beyond its last view), not far off.
+      if (!map_.points->empty() && !map_.contains(pose.position.x, pose.position.y, kInitialPoseMarginM))
         error = "(" + std::to_string(pose.position.x) + ", " + std::to_string(pose.position.y) +
-                ") is outside the map's bounds";
+                ") is more than " + std::to_string(kInitialPoseMarginM) + " m outside the map's bounds";
     }
     if (!error.empty())
     {
@@ -472,6 +489,13 @@ class LocalizationNodelet : public nodelet::Nodelet
       status.mergeSummary(diagnostic_msgs::DiagnosticStatus::WARN,
                           "registration rejected: " + last_.registration.reason);
     rejected_since_report_ = false;
+    // The localizer's state, not the last report's: an initial pose or a reset clears it.
+    int misfits = 0;
+    if (localizer_->lost(&misfits))
+      status.mergeSummary(diagnostic_msgs::DiagnosticStatus::ERROR,
+                          "LOST: " + std::to_string(misfits) +
+                              " local maps in a row contradicted the map; give an initial pose (initialpose)");
+    status.add("consecutive misfits", misfits);
     status.add("accepted registrations", accepted_);
     status.add("rejected registrations", rejected_);
     status.add("last reason", last_.registration.reason);
@@ -494,6 +518,8 @@ class LocalizationNodelet : public nodelet::Nodelet
     Eigen::Matrix3d covariance;
     std::string source;
   };
+
+  static constexpr double kInitialPoseMarginM = 5.0;
 
   // Configuration, fixed after onInit.
   std::unique_ptr<Localizer> localizer_;  // thread-safe itself

@@ -1,5 +1,7 @@
 // Stripe triangulation nodelet: synchronized stereo images + camera_info and the projector's calibration
 // in, the triangulated cloud (left optical frame) out.
+#include <algorithm>
+#include <chrono>
 #include <future>
 #include <memory>
 #include <mutex>
@@ -19,6 +21,7 @@
 #include "trinocular_nbv/ros/config_loaders.h"
 #include "trinocular_nbv/ros/conversions.h"
 #include "trinocular_nbv/ros/input_health.h"
+#include "trinocular_nbv/ros/latest_only_worker.h"
 
 namespace trinocular_nbv
 {
@@ -29,6 +32,24 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
   using CameraInfo = sensor_msgs::CameraInfo;
   using ExactPolicy = message_filters::sync_policies::ExactTime<Image, CameraInfo, Image, CameraInfo>;
   using ApproximatePolicy = message_filters::sync_policies::ApproximateTime<Image, CameraInfo, Image, CameraInfo>;
+  using SteadyClock = std::chrono::steady_clock;
+
+  struct StereoSet
+  {
+    Image::ConstPtr left, right;
+    CameraInfo::ConstPtr left_info, right_info;
+    SteadyClock::time_point received;
+  };
+
+public:
+  ~StripeTriangulationNodelet() override
+  {
+    // The handling under way still needs the members.
+    if (worker_)
+      worker_->stop();
+  }
+
+private:
 
   void onInit() override
   {
@@ -57,6 +78,8 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
       return;
     }
 
+    worker_ = std::make_unique<LatestOnlyWorker<StereoSet>>(
+        [this](StereoSet& set) { guard_->run("stereo pair", [&] { processSet(set); }); });
     if (approximate_sync_)
     {
       approximate_sync_ptr_ = std::make_unique<message_filters::Synchronizer<ApproximatePolicy>>(
@@ -113,13 +136,15 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
     }
   }
 
+  // The callbacks only hand pairs to the worker, so these queues drain at once; a pair is dropped (and counted)
+  // by the worker, not silently here.
   void subscribeInputs()
   {
     ros::NodeHandle& nh = getNodeHandle();
-    left_image_sub_.subscribe(nh, "trinocular/left/image_raw", 1);
-    left_info_sub_.subscribe(nh, "trinocular/left/camera_info", 1);
-    right_image_sub_.subscribe(nh, "trinocular/right/image_raw", 1);
-    right_info_sub_.subscribe(nh, "trinocular/right/camera_info", 1);
+    left_image_sub_.subscribe(nh, "trinocular/left/image_raw", queue_size_);
+    left_info_sub_.subscribe(nh, "trinocular/left/camera_info", queue_size_);
+    right_image_sub_.subscribe(nh, "trinocular/right/image_raw", queue_size_);
+    right_info_sub_.subscribe(nh, "trinocular/right/camera_info", queue_size_);
   }
 
   void countLeftImage(const Image::ConstPtr&)
@@ -150,24 +175,21 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
     guard_->run("stereo pair", [&] { pairCallback(left, left_info, right, right_info); });
   }
 
+  // Hands the pair to the worker: the manager's thread returns at once, and a pair the worker has not
+  // started when a newer one arrives is dropped, never queued.
   void pairCallback(const Image::ConstPtr& left, const CameraInfo::ConstPtr& left_info, const Image::ConstPtr& right,
                     const CameraInfo::ConstPtr& right_info)
   {
-    {
-      std::lock_guard<std::mutex> lock(stats_mutex_);
-      ++synchronized_pairs_;
-    }
-    // A pair that arrives while the previous one is still processed is dropped, never queued.
-    std::unique_lock<std::mutex> busy(process_mutex_, std::try_to_lock);
-    if (!busy.owns_lock())
-    {
-      health_.drop("busy: the previous pair is still being processed");
-      return;
-    }
+    if (worker_->offer({ left, right, left_info, right_info, SteadyClock::now() }))
+      health_.drop("superseded: a newer pair arrived before this one was processed (input faster than triangulation)");
+  }
+
+  void processSet(const StereoSet& set)
+  {
     std::string error;
     try
     {
-      error = process(*left, *left_info, *right, *right_info);
+      error = process(*set.left, *set.left_info, *set.right, *set.right_info);
     }
     catch (const std::exception& e)
     {
@@ -175,9 +197,13 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
     }
     if (!error.empty())
     {
-      NODELET_ERROR_THROTTLE(2.0, "dropped stereo pair at %.3f: %s", left->header.stamp.toSec(), error.c_str());
+      NODELET_ERROR_THROTTLE(2.0, "dropped stereo pair at %.3f: %s", set.left->header.stamp.toSec(), error.c_str());
       health_.drop(error);
+      return;
     }
+    const double latency_ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - set.received).count();
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    max_latency_ms_ = std::max(max_latency_ms_, latency_ms);
   }
 
   // Returns an empty string after publishing a cloud, else why the pair was dropped.
@@ -264,8 +290,11 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   {
     status.summary(diagnostic_msgs::DiagnosticStatus::OK, "triangulating");
+    // Every synchronized pair is offered to the worker.
+    const LatestOnlyWorker<StereoSet>::Counts counts = worker_->counts();
+    const std::uint64_t synchronized_pairs = counts.offered;
     std::lock_guard<std::mutex> lock(stats_mutex_);
-    if (left_images_ > synchronized_pairs_ + static_cast<std::uint64_t>(queue_size_))
+    if (left_images_ > synchronized_pairs + static_cast<std::uint64_t>(queue_size_))
       status.mergeSummary(diagnostic_msgs::DiagnosticStatus::WARN,
                           "unsynchronized pairs: left images arrive without matching right image and camera_info");
     health_.report(&status);
@@ -279,7 +308,13 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
     status.add("isolated peaks", last_stats_.isolated_peaks);
     status.add("off-surface matches", last_stats_.off_surface);
     status.add("left images received", left_images_);
-    status.add("synchronized pairs", synchronized_pairs_);
+    status.add("synchronized pairs", synchronized_pairs);
+    status.add("left images without a complete set", left_images_ - std::min(left_images_, synchronized_pairs));
+    status.add("pairs triangulated or refused", counts.processed);
+    status.add("pairs superseded (dropped under load)", counts.superseded);
+    // From the pair's arrival to its cloud's publication: the wait for the worker included.
+    status.addf("max latency since last report [ms]", "%.1f", max_latency_ms_);
+    max_latency_ms_ = 0.0;
   }
 
   // Configuration, fixed after onInit.
@@ -294,13 +329,14 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
 
   // Threading: the manager may run the synchronizer and the projector callback in parallel threads.
   // calibration_mutex_ guards projector_, triangulator_ and the last camera_info; stats_mutex_ the
-  // counters; process_mutex_ makes pairs that arrive during processing drop instead of queueing.
-  std::mutex calibration_mutex_, stats_mutex_, process_mutex_, connect_mutex_;
+  // counters and the latency.
+  std::mutex calibration_mutex_, stats_mutex_, connect_mutex_;
   std::unique_ptr<ProjectorCalibration> projector_;
   std::shared_ptr<const StripeTriangulator> triangulator_;
   CameraInfo last_left_info_, last_right_info_;
   TriangulationStats last_stats_;
-  std::uint64_t left_images_ = 0, synchronized_pairs_ = 0;
+  std::uint64_t left_images_ = 0;
+  double max_latency_ms_ = 0.0;
   InputHealth health_;
 
   std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
@@ -313,6 +349,7 @@ class StripeTriangulationNodelet : public nodelet::Nodelet
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   std::unique_ptr<diagnostic_updater::FrequencyStatus> rate_;
   ros::WallTimer diagnostics_timer_;
+  std::unique_ptr<LatestOnlyWorker<StereoSet>> worker_;  // triangulates off the manager's threads
 };
 
 }  // namespace trinocular_nbv

@@ -100,12 +100,13 @@ TEST(Localizer, PoseAlgebra)
 TEST(Localizer, InvalidConfigIsRefused)
 {
   EXPECT_TRUE(defaultConfig().validate().empty());
-  std::vector<LocalizerConfig> bad(5);
+  std::vector<LocalizerConfig> bad(6);
   bad[0].min_obstacle_height_m = 2.5;  // above the max
   bad[1].max_obstacle_height_m = std::numeric_limits<double>::quiet_NaN();
   bad[2].scan_cell_m = 0.0;
   bad[3].registration.icp_max_iterations = 0;
   bad[4].registration.min_matched_points = 1;
+  bad[5].lost_after_misfits = -1;
   for (std::size_t i = 0; i < bad.size(); ++i)
   {
     EXPECT_FALSE(bad[i].validate().empty()) << "config " << i;
@@ -275,6 +276,88 @@ TEST(Localizer, TimeGoingBackwardsResetsToTheInitialPose)
   // reset() forgets the last stamp: an older one afterwards is not a jump.
   localizer.reset();
   EXPECT_FALSE(localizer.checkStamp(1.0, &last));
+}
+
+TEST(Localizer, MisfitsInARowMakeItLostUntilAFitOrAnInitialPose)
+{
+  const Points global = sample(roomSegments(), 0.05);
+  const Pose2D odom_base{2.0, 1.5, 0.3};
+  const Pose2D guess = composePoses(Pose2D{1, 1, 0}, odom_base);
+  // Carried 3 m and turned a quarter: the walls seen run across the map's.
+  const Pose2D kidnapped{guess.x_m + 3.0, guess.y_m + 1.0, guess.yaw_rad + M_PI / 2};
+  const std::vector<MapFrame> misfit = localMap(roomSegments(), kidnapped, 5.0);
+  const std::vector<MapFrame> fit = localMap(roomSegments(), guess, 5.0);
+  const std::vector<Segment> one_wall = {{Eigen::Vector2d(1.5, 0), Eigen::Vector2d(6.5, 0)}};
+  const std::vector<MapFrame> featureless = localMap(one_wall, guess, 5.0);
+
+  // The room's inside, the box excepted, seen free.
+  RegistrationReference reference = pointsOnly(global);
+  reference.is_free = [](const Eigen::Vector2d& p)
+  {
+    const bool in_room = p.x() > 0.05 && p.x() < 7.95 && p.y() > 0.05 && p.y() < 5.95;
+    const bool in_box = p.x() > 4.95 && p.x() < 5.65 && p.y() > 1.95 && p.y() < 2.55;
+    return in_room && !in_box;
+  };
+  Localizer localizer(defaultConfig());
+  localizer.setInitialPose(Pose2D{1, 1, 0}, Pose2D{}, Eigen::Matrix3d::Zero());
+  const auto localize = [&](const std::vector<MapFrame>& local)
+  { return localizer.localize(local, odom_base, reference); };
+
+  LocalizationResult r = localize(misfit);
+  ASSERT_FALSE(r.registration.accepted);
+  std::printf("kidnap 3 m / 90 deg: %.2f of the points deep in free space at the guess\n", r.free_fraction_at_guess);
+  EXPECT_TRUE(r.misfit) << r.registration.reason;
+  EXPECT_EQ(r.consecutive_misfits, 1);
+  EXPECT_FALSE(r.lost) << "one misfit may have a passing cause";
+  // A featureless view neither counts nor breaks the run, and no more does a view of new ground: a room 20 m
+  // away, in space the map has not seen, where the robot is.
+  r = localize(featureless);
+  ASSERT_FALSE(r.registration.accepted);
+  EXPECT_FALSE(r.misfit) << r.registration.reason;
+  EXPECT_EQ(r.consecutive_misfits, 1);
+  std::vector<Segment> far_room = roomSegments();
+  for (Segment& segment : far_room)
+    segment = { segment.first + Eigen::Vector2d(20.0, 0.0), segment.second + Eigen::Vector2d(20.0, 0.0) };
+  const Pose2D odom_far{ odom_base.x_m + 20.0, odom_base.y_m, odom_base.yaw_rad };
+  r = localizer.localize(localMap(far_room, composePoses(Pose2D{ 1, 1, 0 }, odom_far), 5.0), odom_far, reference);
+  ASSERT_FALSE(r.registration.accepted);
+  EXPECT_FALSE(r.misfit) << r.registration.reason << ", free fraction " << r.free_fraction_at_guess;
+  EXPECT_EQ(r.consecutive_misfits, 1);
+  r = localize(misfit);
+  EXPECT_EQ(r.consecutive_misfits, 2);
+  EXPECT_TRUE(r.lost);
+  int misfits = 0;
+  EXPECT_TRUE(localizer.lost(&misfits));
+  EXPECT_EQ(misfits, 2);
+  expectPoseNear(r.map_from_odom, Pose2D{1, 1, 0}, 1e-12, 1e-12);  // nothing moved while lost
+
+  // A local map that fits again ends it.
+  r = localize(fit);
+  ASSERT_TRUE(r.registration.accepted) << r.registration.reason;
+  EXPECT_FALSE(r.misfit);
+  EXPECT_FALSE(r.lost);
+  EXPECT_EQ(r.consecutive_misfits, 0);
+  EXPECT_FALSE(localizer.lost());
+
+  // So does an initial pose, and reset(); 0 never loses it.
+  localize(misfit);
+  localize(misfit);
+  ASSERT_TRUE(localizer.lost());
+  localizer.setInitialPose(Pose2D{1, 1, 0}, Pose2D{}, Eigen::Matrix3d::Zero());
+  EXPECT_FALSE(localizer.lost(&misfits));
+  EXPECT_EQ(misfits, 0);
+  localize(misfit);
+  localize(misfit);
+  ASSERT_TRUE(localizer.lost());
+  localizer.reset();
+  EXPECT_FALSE(localizer.lost());
+
+  LocalizerConfig never = defaultConfig();
+  never.lost_after_misfits = 0;
+  Localizer patient(never);
+  patient.setInitialPose(Pose2D{1, 1, 0}, Pose2D{}, Eigen::Matrix3d::Zero());
+  for (int i = 0; i < 4; ++i)
+    EXPECT_FALSE(patient.localize(misfit, odom_base, reference).lost);
 }
 
 }  // namespace

@@ -9,9 +9,6 @@ With --probe OUT EXPECTED_MAPS this file is the probe: it runs under the playbac
 the replayed map and the registration count to OUT (JSON) and exits."""
 import json
 import os
-import signal
-import socket
-import subprocess
 import sys
 import time
 import unittest
@@ -20,24 +17,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cloud_util import wait_for  # noqa: E402
+from playback_util import inbound_topics, run_playback_probe  # noqa: E402
 
 PROBE = '--probe'
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(('localhost', 0))
-        return s.getsockname()[1]
-
-
-def inbound_topics(master, node):
-    """Topics on which `node` has a live connection from a publisher (its XML-RPC bus info)."""
-    from xmlrpc.client import ServerProxy
-    try:
-        _, _, connections = ServerProxy(master.lookupNode(node)).getBusInfo(master.caller_id)
-    except Exception:  # not there yet
-        return set()
-    return {c[4] for c in connections if c[2] == 'i' and (len(c) < 6 or c[5])}
 
 
 def grid_dict(msg):
@@ -218,25 +200,11 @@ class ReplayCheck(unittest.TestCase):
                              'bag times off the stamps by %.2f s: the bag is out of order (recorder starved?)' % skew_s)
 
         # Replay on a master of its own.
-        port = free_port()
-        env = dict(os.environ, ROS_MASTER_URI='http://localhost:%d' % port)
         probe_out = os.path.join(artifacts, 'replay_probe.json')
         replay_start = time.monotonic()
-        with open(os.path.join(artifacts, 'replay_playback.log'), 'w') as log:
-            playback = subprocess.Popen(['roslaunch', '-p', str(port), 'trinocular_nbv', 'playback.launch',
-                                         'bag:=' + bag, 'paused:=true', 'start_delay_s:=1.0', 'rate:=%s' % rate],
-                                        env=env, stdout=log, stderr=subprocess.STDOUT)
-            try:
-                subprocess.run([sys.executable, os.path.abspath(__file__), PROBE, probe_out, str(max_views)],
-                               env=env, timeout=420, check=False)
-            finally:
-                playback.send_signal(signal.SIGINT)
-                try:
-                    playback.wait(60)
-                except subprocess.TimeoutExpired:
-                    playback.kill()
-        with open(probe_out) as f:
-            replay = json.load(f)
+        replay = run_playback_probe(['bag:=' + bag, 'paused:=true', 'start_delay_s:=1.0', 'rate:=%s' % rate],
+                                    [os.path.abspath(__file__), PROBE, probe_out, str(max_views)], probe_out,
+                                    os.path.join(artifacts, 'replay_playback.log'), 420)
         replay_wall_s = time.monotonic() - replay_start
 
         self.assertIsNone(replay['error'], replay['error'])

@@ -31,6 +31,16 @@ struct LocalizerConfig
   /// least points of a scan cell that counts: a surface puts dozens of points into a cell, a wrong stereo
   /// match scatters single ones (about 1 % of the points, but up to 9 % of the cells)
   int min_cell_points = 3;
+  /// A rejected local map is a misfit when at least this share of its obstacle points, placed at the odometry
+  /// guess, lie deep in space the map holds free (every cell within misfit_margin_m free): walls where the map
+  /// saw none, as after a kidnap. Unlike a featureless view, a view of mostly new ground (points in unseen
+  /// space) or a guess a few cm off (points beside their walls), a sign that the pose is wrong
+  double misfit_min_free_fraction = 0.2;
+  double misfit_margin_m = 0.15;  ///< see misfit_min_free_fraction [m]
+  /// Misfits in a row after which the localization is lost: the pose is not trusted until a local map fits
+  /// again or an initial pose is given. One may have a passing cause (a person in view, a bad sweep), a
+  /// second from another view hardly. 0: never lost
+  int lost_after_misfits = 2;
 
   /// @brief Empty when valid, else the reason (including registration.validate()).
   std::string validate() const;
@@ -52,12 +62,19 @@ struct LocalizationResult
   Pose2D map_from_odom;          ///< the estimate after this local map (unchanged when rejected)
   std::size_t local_points = 0;  ///< 2D obstacle points of the local map
   std::size_t map_points = 0;    ///< obstacle points of the global map
+  /// Share of the obstacle points at the guess deep in free space (see misfit_min_free_fraction); computed for
+  /// rejected registrations only, else 0
+  double free_fraction_at_guess = 0.0;
+  bool misfit = false;           ///< rejected with free_fraction_at_guess >= misfit_min_free_fraction
+  int consecutive_misfits = 0;   ///< misfits in a row, this one included
+  bool lost = false;             ///< after this local map: see Localizer::lost()
 };
 
 /**
  * @brief Keeps the map -> odom estimate of the localization and decides on each local map: bootstrap on an
  * empty global map, else registration (LocalMapRegistration) from the odometry guess; an accepted
- * registration moves map -> odom, a rejected one keeps it.
+ * registration moves map -> odom, a rejected one keeps it. Local maps that keep not fitting where odometry puts
+ * them make it lost() (see LocalizerConfig::lost_after_misfits).
  *
  * Thread-safe: every method may be called from any thread. localize() runs the ICP without holding the
  * lock; when setInitialPose() or reset() intervene meanwhile, its result is discarded (rejected), since it
@@ -94,6 +111,13 @@ public:
   bool mapFromOdom(Pose2D* map_from_odom) const;
 
   /**
+   * @brief True once config().lost_after_misfits misfits came in a row (a kidnapped robot, odometry gone badly
+   * wrong); false again after an accepted local map, setInitialPose() or reset().
+   * @param[out] consecutive_misfits the current run of misfits (may be null)
+   */
+  bool lost(int* consecutive_misfits = nullptr) const;
+
+  /**
    * @brief Localizes one local map.
    * @param[in] frames_local the local map's frames in the local frame (the base at capture)
    * @param[in] odom_base the base pose at capture in the odom frame
@@ -105,6 +129,8 @@ public:
   const LocalizerConfig& config() const { return config_; }
 
 private:
+  void clearMisfits();  // mutex_ held
+
   const LocalizerConfig config_;
   const LocalMapRegistration registration_;
 
@@ -116,6 +142,8 @@ private:
   std::uint64_t epoch_ = 0;  // bumped by setInitialPose() and reset()
   bool has_last_stamp_ = false;
   double last_stamp_s_ = 0.0;
+  int consecutive_misfits_ = 0;
+  bool lost_ = false;
 };
 
 }  // namespace trinocular_nbv
