@@ -64,7 +64,8 @@ private:
     kAborted,
     kCancelled,  // the exploration was cancelled (preempted) meanwhile
     kTimedOut,
-    kLegEnded  // a drive stopped after max_leg_m to localize
+    kLegEnded,   // a drive stopped after max_leg_m to localize
+    kServerLost  // move_base went away during a goal and did not come back
   };
 
   void onInit() override
@@ -150,7 +151,11 @@ private:
     report_arrived_.notify_all();
   }
 
-  void initialPoseCallback(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr&) { ++initial_poses_; }
+  void initialPoseCallback(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr&)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    last_initial_pose_ = ros::Time::now();
+  }
 
   bool pauseService(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response)
   {
@@ -216,13 +221,12 @@ private:
                   "pose arrives on initialpose (at most %.0f s)",
                   report.consecutive_misfits, lost_timeout_s_);
     publishState("paused: localization lost");
-    const std::uint64_t poses_before = initial_poses_;
     const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(lost_timeout_s_);
     while (ros::ok() && !shutting_down_)
     {
       if (server_->isPreemptRequested())
         return ExplorationEnd::kCancelled;
-      if (initial_poses_ != poses_before)
+      if (initialPoseSince(report.header.stamp))
       {
         NODELET_INFO("initial pose received: exploring on");
         return std::nullopt;
@@ -235,6 +239,14 @@ private:
       ros::WallDuration(0.1).sleep();
     }
     return ExplorationEnd::kCancelled;
+  }
+
+  /// An initial pose arrived after `stamp`, the local map that made the localization lost: also one sent
+  /// while its report was on the way, which the localization took after the loss.
+  bool initialPoseSince(const ros::Time& stamp)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_initial_pose_ > stamp;
   }
 
   /// Takes one view and waits for its registration report.
@@ -279,6 +291,8 @@ private:
 
   /// Drives to pose through move_base, counting the path; cancels on preemption, holds while paused. Stops
   /// (kLegEnded) once max_leg_m was driven since the last scan: odometry drifts between registrations.
+  /// A move_base that goes away mid-goal (killed, restarted) is waited for up to server_timeout_s and given the
+  /// goal again: its loss is no fault of the goal, so it is not blacklisted (kServerLost when it stays away).
   Outcome navigate(const Pose2D& goal_pose, ExplorationProgress* progress, std::string* error)
   {
     std::optional<Pose2D> last = robotPose();
@@ -288,9 +302,37 @@ private:
     toMsg(goal_pose, &goal.target_pose.pose);
     feedback_.current_goal = goal.target_pose;
     move_base_->sendGoal(goal);
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(navigation_timeout_s_);
-    while (!move_base_->waitForResult(ros::Duration(0.1)))
+    ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(navigation_timeout_s_);
+    int resends = 0;
+    while (true)
     {
+      if (move_base_->waitForResult(ros::Duration(0.1)))
+      {
+        // LOST: a restarted move_base answered with a status that no longer holds our goal.
+        if (move_base_->getState() != actionlib::SimpleClientGoalState::LOST || resends >= kMaxGoalResends)
+          break;
+        ++resends;
+        NODELET_WARN("move_base lost the goal (%.2f, %.2f), restarted meanwhile? Sent again (%d of %d)",
+                     goal_pose.x_m, goal_pose.y_m, resends, kMaxGoalResends);
+        move_base_->sendGoal(goal);
+        continue;
+      }
+      if (!move_base_->isServerConnected())
+      {
+        const ros::WallTime gone = ros::WallTime::now();
+        const Outcome back = waitForNavigation();
+        if (back != Outcome::kSucceeded)
+        {
+          *error = "move_base went away during the goal and was not back within server_timeout_s";
+          return back;
+        }
+        deadline += ros::WallTime::now() - gone;
+        NODELET_WARN("move_base is back after %.1f s: goal (%.2f, %.2f) sent again",
+                     (ros::WallTime::now() - gone).toSec(), goal_pose.x_m, goal_pose.y_m);
+        publishState("navigating");
+        move_base_->sendGoal(goal);
+        continue;
+      }
       if (const std::optional<Pose2D> pose = robotPose())
       {
         progress->addPosition(Eigen::Vector2d(pose->x_m, pose->y_m));
@@ -333,6 +375,31 @@ private:
       return Outcome::kSucceeded;
     *error = move_base_->getState().toString() + ": " + move_base_->getState().getText();
     return Outcome::kAborted;
+  }
+
+  /// Waits, with a throttled warning, for a move_base that went away; kServerLost after server_timeout_s.
+  Outcome waitForNavigation()
+  {
+    publishState("waiting for navigation");
+    NODELET_WARN("move_base went away during a goal: waiting for it (at most %.0f s, server_timeout_s)",
+                 server_timeout_s_);
+    const ros::WallTime start = ros::WallTime::now();
+    ros::WallTime next_warning = start + ros::WallDuration(5.0);
+    while (!move_base_->isServerConnected())
+    {
+      if (server_->isPreemptRequested() || shutting_down_ || !ros::ok())
+        return Outcome::kCancelled;
+      const ros::WallTime now = ros::WallTime::now();
+      if (now > start + ros::WallDuration(server_timeout_s_))
+        return Outcome::kServerLost;
+      if (now > next_warning)
+      {
+        NODELET_WARN("still waiting for move_base (%.0f of %.0f s)", (now - start).toSec(), server_timeout_s_);
+        next_warning = now + ros::WallDuration(5.0);
+      }
+      ros::WallDuration(0.2).sleep();
+    }
+    return Outcome::kSucceeded;
   }
 
   /// No occupied cell of the latest map within kLegStopClearanceM: a stop on the way waits for open space,
@@ -590,6 +657,8 @@ private:
         const Outcome reached = navigate(Pose2D{ target->x(), target->y(), heading }, &progress, &error);
         if (reached == Outcome::kCancelled)
           return end(ExplorationEnd::kCancelled, "");
+        if (reached == Outcome::kServerLost)
+          return end(ExplorationEnd::kFailed, error);
         if (reached == Outcome::kSucceeded)
           return end(ExplorationEnd::kTargetReached, "");
         if (reached == Outcome::kLegEnded)
@@ -655,6 +724,8 @@ private:
       const Outcome driven = navigate(*view, &progress, &error);
       if (driven == Outcome::kCancelled)
         return end(ExplorationEnd::kCancelled, "");
+      if (driven == Outcome::kServerLost)
+        return end(ExplorationEnd::kFailed, error);
       if (driven == Outcome::kLegEnded)
       {
         // Localized on the way: plan again from here, with what this stop mapped.
@@ -672,6 +743,11 @@ private:
         if (++consecutive_aborts >= max_consecutive_aborts_)
           return end(ExplorationEnd::kNoReachableView, "navigation aborted " + std::to_string(consecutive_aborts) +
                                                            " goals in a row");
+        // Aborts in a row may come from a wrong pose (a kidnap, a slip) rather than from the goals: a sweep
+        // where the robot stands registers it again, or finds the localization lost.
+        if (consecutive_aborts == kAbortsBeforeRelocalizing)
+          if (const std::optional<ExplorationEnd> ended = stopOnTheWay(&localization_only, &error))
+            return end(*ended, *ended == ExplorationEnd::kFailed ? error : "");
         continue;
       }
       consecutive_aborts = 0;
@@ -685,6 +761,8 @@ private:
   double view_timeout_s_ = 120.0;
   double navigation_timeout_s_ = 300.0;
   static constexpr int kViewRetries = 2;
+  static constexpr int kMaxGoalResends = 3;
+  static constexpr int kAbortsBeforeRelocalizing = 2;  // for goals a restarted move_base lost
   static constexpr double kLegStopClearanceM = 0.6;
   double server_timeout_s_ = 60.0;  // wall time
   double max_leg_m_ = 1.2;
@@ -710,9 +788,9 @@ private:
   ExploreFeedback feedback_;  // mission thread only
   std::atomic<bool> paused_{ false };
   std::atomic<bool> shutting_down_{ false };
-  std::atomic<std::uint64_t> initial_poses_{ 0 };
+  ros::Time last_initial_pose_;  // ROS time at which the latest initialpose arrived
 
-  std::mutex mutex_;  // guards map_ and reports_
+  std::mutex mutex_;  // guards map_, reports_ and last_initial_pose_
   std::condition_variable report_arrived_;
   nav_msgs::OccupancyGrid::ConstPtr map_;
   std::map<ros::Time, RegistrationReport::ConstPtr> reports_;

@@ -51,6 +51,7 @@ public:
     local_map_sub_.unsubscribe();
     report_sub_.unsubscribe();
     diagnostics_timer_.stop();
+    clock_wait_timer_.stop();
     for (ros::ServiceServer* server : {&static_map_srv_, &save_srv_, &reset_srv_})
       server->shutdown();
     for (ros::Publisher* pub : {&boundary_pub_, &boundary_markers_pub_, &voxels_pub_, &cloud_pub_})
@@ -132,6 +133,20 @@ private:
     save_srv_ = pnh.advertiseService("save_map", &MappingNodelet::saveMap, this);
     reset_srv_ = pnh.advertiseService("reset_map", &MappingNodelet::resetMap, this);
     resetLocked();
+    // Simulated time before any /clock: the empty map waits for the clock, as a map stamped 0 would predate
+    // every local map and make every reader think the mapper was reset.
+    if (map_load_time_.isZero())
+      clock_wait_timer_ = nh.createWallTimer(ros::WallDuration(0.1), [this](const ros::WallTimerEvent&) {
+        if (ros::Time::now().isZero())
+          return;
+        std::lock_guard<std::mutex> lock(map_mutex_);
+        if (map_load_time_.isZero())
+        {
+          map_load_time_ = ros::Time::now();
+          publishLocked(map_load_time_);
+        }
+        clock_wait_timer_.stop();
+      });
 
     // Not lazy: the map must grow whether or not anyone listens.
     local_map_sub_.subscribe(nh, "local_map", queue_size);
@@ -254,7 +269,8 @@ private:
     voxels_->reset();
     last_inserted_stamp_ = ros::Time();
     map_load_time_ = ros::Time::now();
-    publishLocked(map_load_time_);
+    if (!map_load_time_.isZero())
+      publishLocked(map_load_time_);
   }
 
   // Publishes the grid, its metadata and, when the geometry is unchanged, the changed cells; then the
@@ -410,7 +426,7 @@ private:
   ros::ServiceServer static_map_srv_, save_srv_, reset_srv_;
   std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   std::unique_ptr<diagnostic_updater::Updater> updater_;
-  ros::WallTimer diagnostics_timer_;
+  ros::WallTimer diagnostics_timer_, clock_wait_timer_;
   message_filters::Subscriber<LocalMap> local_map_sub_;
   message_filters::Subscriber<RegistrationReport> report_sub_;
   std::unique_ptr<message_filters::TimeSynchronizer<LocalMap, RegistrationReport>> sync_;

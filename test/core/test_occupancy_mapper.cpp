@@ -10,7 +10,12 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <dirent.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
+#include <thread>
 
 namespace trinocular_nbv
 {
@@ -437,6 +442,84 @@ TEST(OccupancyMapper, LoadsForeignMapWithUnalignedOrigin)
   }
   EXPECT_FALSE(OccupancyMapper::load(base + ".yaml", &m, &error));
   EXPECT_NE(error.find("truncated"), std::string::npos) << error;
+  std::remove((base + ".pgm").c_str());
+  std::remove((base + ".yaml").c_str());
+}
+
+/// Files in dir whose name starts with prefix and holds ".tmp": a save under way (or one a kill cut short).
+std::vector<std::string> temporaries(const std::string& dir, const std::string& prefix)
+{
+  std::vector<std::string> found;
+  if (DIR* d = ::opendir(dir.c_str()))
+  {
+    while (const dirent* entry = ::readdir(d))
+    {
+      const std::string name = entry->d_name;
+      if (name.rfind(prefix, 0) == 0 && name.find(".tmp") != std::string::npos)
+        found.push_back(dir + "/" + name);
+    }
+    ::closedir(d);
+  }
+  return found;
+}
+
+bool sameMap(const OccupancyMapper& a, const OccupancyMapper& b)
+{
+  if (a.width() != b.width() || a.height() != b.height() || std::abs(a.origin_x() - b.origin_x()) > 1e-6 ||
+      std::abs(a.origin_y() - b.origin_y()) > 1e-6)
+    return false;
+  for (int iy = 0; iy < a.height(); ++iy)
+    for (int ix = 0; ix < a.width(); ++ix)
+      if (a.state(ix, iy) != b.state(ix, iy))
+        return false;
+  return true;
+}
+
+// A process killed by SIGINT (default action: it dies where it stands) while saving over a map: the files
+// then hold the previous map or the new one, each whole, never a cut image or a YAML of one map naming the
+// image of the other. The new map is 4000 x 4000 cells (16 MB), so the kills land inside its writes.
+TEST(OccupancyMapper, SaveInterruptedBySigintLeavesThePreviousMap)
+{
+  const std::string dir = "/tmp", prefix = "test_occupancy_mapper_" + std::to_string(::getpid()) + "_sigint";
+  const std::string base = dir + "/" + prefix;
+  OccupancyMapper previous;
+  previous.insert({ wallFrame(0.0, 2.02) });
+  OccupancyMapperConfig big;
+  big.initial_half_extent_m = 100.0;
+  OccupancyMapper next(big);
+  next.insert({ wallFrame(0.3, 1.5) });
+  std::string error;
+  int cut_mid_write = 0;
+  for (int round = 0; round < 6; ++round)
+  {
+    ASSERT_TRUE(previous.save(base, &error)) << error;
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0)
+    {
+      for (int i = 0; i < 100; ++i)
+        next.save(base, nullptr);
+      ::_exit(0);
+    }
+    // Round 0 kills as soon as the image's temporary appears, later rounds a few milliseconds later.
+    while (temporaries(dir, prefix).empty())
+      std::this_thread::yield();
+    std::this_thread::sleep_for(std::chrono::milliseconds(3 * round));
+    const bool writing = !temporaries(dir, prefix).empty();
+    ASSERT_EQ(::kill(child, SIGINT), 0);
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "the save loop ended before the kill";
+
+    OccupancyMapper saved;
+    ASSERT_TRUE(OccupancyMapper::load(base + ".yaml", &saved, &error)) << "round " << round << ": " << error;
+    const bool is_previous = sameMap(saved, previous);
+    EXPECT_TRUE(is_previous || sameMap(saved, next)) << "round " << round << ": neither the previous nor the new map";
+    cut_mid_write += writing && is_previous;
+    for (const std::string& leftover : temporaries(dir, prefix))
+      std::remove(leftover.c_str());
+  }
+  EXPECT_GE(cut_mid_write, 1) << "no kill landed inside a write: the test showed nothing";
   std::remove((base + ".pgm").c_str());
   std::remove((base + ".yaml").c_str());
 }
