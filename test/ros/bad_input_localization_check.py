@@ -234,7 +234,9 @@ class BadInputLocalizationTest(unittest.TestCase):
     def test_07_older_stamp_resets_the_state(self):
         last = self.corrected_registration().header.stamp
         since = self.watch.log_count()
-        report = self.report_for(np.zeros((0, 3)), stamp=last - rospy.Duration(1.0))
+        # Between two ticks of the test's clock: no earlier local map has this stamp (whose report would be
+        # taken for this one's).
+        report = self.report_for(np.zeros((0, 3)), stamp=last - rospy.Duration(1.005))
         self.assertIn('empty', report.reason)
         self.assertIsNotNone(self.watch.log_with('time went backwards', since=since), 'no warning of the reset')
         self.assertTrue(wait_for(lambda: near(self.watch.map_from_odom(), INITIAL_POSE), 5.0),
