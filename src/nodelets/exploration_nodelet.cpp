@@ -743,11 +743,6 @@ private:
         if (++consecutive_aborts >= max_consecutive_aborts_)
           return end(ExplorationEnd::kNoReachableView, "navigation aborted " + std::to_string(consecutive_aborts) +
                                                            " goals in a row");
-        // Aborts in a row may come from a wrong pose (a kidnap, a slip) rather than from the goals: a sweep
-        // where the robot stands registers it again, or finds the localization lost.
-        if (consecutive_aborts == kAbortsBeforeRelocalizing)
-          if (const std::optional<ExplorationEnd> ended = stopOnTheWay(&localization_only, &error))
-            return end(*ended, *ended == ExplorationEnd::kFailed ? error : "");
         continue;
       }
       consecutive_aborts = 0;
@@ -761,8 +756,7 @@ private:
   double view_timeout_s_ = 120.0;
   double navigation_timeout_s_ = 300.0;
   static constexpr int kViewRetries = 2;
-  static constexpr int kMaxGoalResends = 3;
-  static constexpr int kAbortsBeforeRelocalizing = 2;  // for goals a restarted move_base lost
+  static constexpr int kMaxGoalResends = 3;  // for goals a restarted move_base lost
   static constexpr double kLegStopClearanceM = 0.6;
   double server_timeout_s_ = 60.0;  // wall time
   double max_leg_m_ = 1.2;

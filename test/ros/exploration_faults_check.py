@@ -3,9 +3,7 @@
 proxy in front of the navigation nodelet, so the test decides when navigation exists and what it does:
 1. navigation never comes up: the exploration warns while it waits and ends FAILED, naming move_base;
 2. navigation comes up late: the exploration waits for it and goes on;
-3. navigation aborts two goals in a row: each is blacklisted (no later goal near it), a localization stop
-   (a sweep where the robot stands: the aborts may come from a wrong pose) comes before the next goal, and
-   planning goes on."""
+3. navigation aborts a goal: the goal is blacklisted (no later goal near it) and planning goes on."""
 import math
 import os
 import sys
@@ -17,7 +15,6 @@ import rospy
 import rostest
 from move_base_msgs.msg import MoveBaseAction
 from rosgraph_msgs.msg import Log
-from std_msgs.msg import String
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cloud_util import wait_for  # noqa: E402
@@ -29,27 +26,19 @@ SERVER_TIMEOUT_S = 8.0    # exploration_faults.test
 
 
 class NavigationProxy:
-    """move_base_proxy: aborts the first `aborts` goals, forwards the others to the real move_base. Notes with
-    each goal how many localization stops the exploration had made before it."""
+    """move_base_proxy: aborts the first `aborts` goals, forwards the others to the real move_base."""
 
     def __init__(self, aborts):
         self.aborts = aborts
-        self.goals, self.aborted, self.stops_before = [], [], []
-        self.localization_stops = 0
-        rospy.Subscriber('exploration/state', String, self.on_state, queue_size=20)
+        self.goals, self.aborted = [], []
         self.real = actionlib.SimpleActionClient('move_base', MoveBaseAction)
         assert self.real.wait_for_server(rospy.Duration(30.0)), 'no navigation (move_base)'
         self.server = actionlib.SimpleActionServer('move_base_proxy', MoveBaseAction, self.execute, False)
         self.server.start()
 
-    def on_state(self, msg):
-        if msg.data == 'localizing':
-            self.localization_stops += 1
-
     def execute(self, goal):
         p = goal.target_pose.pose.position
         self.goals.append((p.x, p.y))
-        self.stops_before.append(self.localization_stops)
         if len(self.aborted) < self.aborts:
             self.aborted.append((p.x, p.y))
             self.server.set_aborted(text='injected abort')
@@ -100,26 +89,23 @@ class ExplorationFaultsCheck(unittest.TestCase):
         self.assertEqual(result.views, 0)
         self.assertTrue(wait_for(lambda: self.warned('waiting for move_base'), 5.0), 'no warning while waiting')
 
-    def test_2_late_navigation_is_awaited_and_aborted_goals_are_blacklisted(self):
+    def test_2_late_navigation_is_awaited_and_an_aborted_goal_is_blacklisted(self):
         self.client.send_goal(ExploreGoal(max_views=3))
         rospy.sleep(3.0)
         self.assertFalse(self.client.wait_for_result(rospy.Duration(0.1)), 'gave up before navigation came up')
-        proxy = NavigationProxy(aborts=2)
+        proxy = NavigationProxy(aborts=1)
         self.assertTrue(self.client.wait_for_result(rospy.Duration(400.0)), 'no result')
         result = self.client.get_result()
-        print('goals %s, aborted %s, localization stops before each %s: %s, %d views'
-              % (proxy.goals, proxy.aborted, proxy.stops_before, result.message, result.views))
+        print('goals %s, aborted %s: %s, %d views' % (proxy.goals, proxy.aborted, result.message, result.views))
         self.assertEqual(result.reason, ExploreResult.VIEW_BUDGET, result.message)
         self.assertEqual(result.views, 3)
-        self.assertEqual(len(proxy.aborted), 2)
-        later = proxy.goals[2:]
-        self.assertGreaterEqual(len(later), 2, 'planning did not go on after the aborts')
-        self.assertGreater(proxy.stops_before[2], proxy.stops_before[1],
-                           'no localization stop between the second abort and the next goal')
-        for ax, ay in proxy.aborted:
-            for x, y in later:
-                self.assertGreater(math.hypot(x - ax, y - ay), BLACKLIST_RADIUS_M,
-                                   'goal (%.2f, %.2f) near the aborted (%.2f, %.2f)' % (x, y, ax, ay))
+        self.assertEqual(len(proxy.aborted), 1)
+        later = proxy.goals[1:]
+        self.assertGreaterEqual(len(later), 2, 'planning did not go on after the abort')
+        ax, ay = proxy.aborted[0]
+        for x, y in later:
+            self.assertGreater(math.hypot(x - ax, y - ay), BLACKLIST_RADIUS_M,
+                               'goal (%.2f, %.2f) near the aborted (%.2f, %.2f)' % (x, y, ax, ay))
 
 
 if __name__ == '__main__':
