@@ -346,6 +346,7 @@ NextViewPlannerConfig loadNextViewPlannerConfig(const ros::NodeHandle& pnh)
   GridNavigatorConfig& n = c.navigation;
   load(pnh, "robot_radius_m", &n.robot_radius_m);
   load(pnh, "clearance_m", &n.clearance_m);
+  load(pnh, "view_clearance_m", &n.preferred_clearance_m);
   load(pnh, "max_shift_m", &n.max_shift_m);
   load(pnh, "shift_step_m", &n.shift_step_m);
 

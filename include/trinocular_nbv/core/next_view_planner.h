@@ -24,7 +24,16 @@ namespace trinocular_nbv
 struct NextViewPlannerConfig
 {
   CandidateGeneratorConfig generation;  ///< step 1
-  GridNavigatorConfig navigation;       ///< step 2
+  /// Step 2. Views prefer positions with only known-empty cells within 0.55 m (preferred_clearance_m): the sweep
+  /// pans the sensor (about 0.1 m off the pan axis) all round, and a surface nearer than the triangulation's
+  /// nearest depth (0.4 m), known or still unseen, gives no points of its own but stripes matched to wrong
+  /// planes, points behind it that clear cells inside the obstacle.
+  GridNavigatorConfig navigation = []
+  {
+    GridNavigatorConfig c;
+    c.preferred_clearance_m = 0.55;
+    return c;
+  }();
   ViewPredictorConfig prediction;       ///< step 3
   ViewDecisionConfig decision;          ///< step 4
   /// Exploration is complete when no positioned candidate would reveal more than this; 40 cells of 5 cm
