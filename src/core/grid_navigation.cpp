@@ -27,7 +27,7 @@ constexpr int kMoves[8][2] = { { 1, 0 }, { -1, 0 }, { 0, 1 }, { 0, -1 }, { 1, 1 
 // Map cell flags.
 constexpr uint8_t kValid = 1;
 constexpr uint8_t kClearOfOccupied = 2;
-constexpr uint8_t kPreferredClear = 4;
+constexpr uint8_t kPreferredClear = 4;  // no non-empty cell within view_clearance_m
 // A cell centre exactly at a threshold distance counts as within it, despite rounding in radius / resolution.
 constexpr double kThresholdSlack = 1e-9;
 // Discs wider than this use the full distance transforms: the row test costs one pass per disc column, and the
@@ -412,8 +412,8 @@ std::string GridNavigatorConfig::validate() const
     return "robot_radius_m must be in (0, 10] m";
   if (!(std::isfinite(clearance_m) && clearance_m >= 0.0 && clearance_m <= 10.0))
     return "clearance_m must be in [0, 10] m";
-  if (!(std::isfinite(preferred_clearance_m) && preferred_clearance_m >= 0.0 && preferred_clearance_m <= 10.0))
-    return "preferred_clearance_m must be in [0, 10] m";
+  if (!(std::isfinite(view_clearance_m) && view_clearance_m >= 0.0 && view_clearance_m <= 10.0))
+    return "view_clearance_m must be in [0, 10] m";
   if (!(std::isfinite(max_shift_m) && max_shift_m >= 0.0))
     return "max_shift_m must be finite and non-negative";
   if (!(std::isfinite(shift_step_m) && shift_step_m >= 1e-3))
@@ -451,7 +451,7 @@ void GridNavigator::setMap(const PlanningGrid& grid)
   robot_space_.window = CellWindow();
   robot_space_.start = -1;
   robot_cost_m_.clear();
-  preference_ = config_.preferred_clearance_m > config_.robot_radius_m + config_.clearance_m;
+  view_clearance_ = config_.view_clearance_m > config_.robot_radius_m + config_.clearance_m;
   const int w = grid_.width;
   const int h = grid_.height;
 
@@ -512,16 +512,16 @@ void GridNavigator::setMap(const PlanningGrid& grid)
   if (valid_box.x1 >= 0)
     valid_box_ = { valid_box.x0, valid_box.y0, valid_box.x1 - valid_box.x0 + 1, valid_box.y1 - valid_box.y0 + 1 };
 
-  if (!preference_ || valid_box.x1 < 0)
+  if (!view_clearance_ || valid_box.x1 < 0)
     return;
   // Only valid cells need the preference: its flags over their bounding box.
   const CellWindow& v = valid_box_;
-  const double rp = config_.preferred_clearance_m / grid_.resolution_m;
+  const double rp = config_.view_clearance_m / grid_.resolution_m;
   const double preferred_d2 = rp * rp * (1.0 + kThresholdSlack);
   if (preferred_d2 < beyond_row_test * beyond_row_test)
   {
-    // Validity with the preferred disc as clearance and footprint (validityFlags wants the footprint no larger):
-    // no non-empty cell within it.
+    // Validity with the view clearance disc as clearance and footprint (validityFlags wants the footprint no
+    // larger): no non-empty cell within it.
     std::vector<uint8_t> preferred(static_cast<std::size_t>(v.width) * v.height);
     CellBox unused = { w, h, -1, -1 };
     const std::vector<int> disc = discHalfHeights(preferred_d2);
@@ -594,7 +594,7 @@ bool GridNavigator::clearOfOccupied(int ix, int iy) const
 
 bool GridNavigator::preferredClear(int ix, int iy) const
 {
-  return flag_window_.contains(ix, iy) && (flags_[flag_window_.index(ix, iy)] & kPreferredClear);
+  return !view_clearance_ || (flag_window_.contains(ix, iy) && (flags_[flag_window_.index(ix, iy)] & kPreferredClear));
 }
 
 bool GridNavigator::validCell(int ix, int iy) const
@@ -1122,7 +1122,8 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
   }
 
   bool any_valid = false;
-  // The first valid, reachable position that misses the preferred clearance: taken when none keeps it.
+  // The first valid, reachable position with unseen or occupied cells within the view clearance: taken when no
+  // position has only known-empty ones there.
   bool has_fallback = false;
   Eigen::Vector2d fallback_position;
   double fallback_shift_m = 0.0;
@@ -1136,7 +1137,8 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
     result.path_length_m = robotPathLength(i, p);
     result.preferred_clearance = preferred;
   };
-  // True (and result filled) when the position is valid, reachable and keeps the preferred clearance.
+  // True (and result filled) when the position is valid, reachable and has only known-empty cells within the view
+  // clearance.
   const auto accept = [&](const Eigen::Vector2d& p, double shift_m)
   {
     int ix = 0, iy = 0;
@@ -1146,7 +1148,7 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
     const int32_t i = static_cast<int32_t>(robot_space_.window.index(ix, iy));
     if (robot_cost_m_.empty() || !std::isfinite(robot_cost_m_[i]))
       return false;
-    if (!preference_ || preferredClear(ix, iy))
+    if (preferredClear(ix, iy))
     {
       take(p, shift_m, i, true);
       return true;

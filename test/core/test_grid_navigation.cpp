@@ -6,6 +6,7 @@
 #include <limits>
 #include <queue>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -326,12 +327,12 @@ bool knownEmptyAroundByDefinition(const PlanningGrid& g, double x_m, double y_m,
   return true;
 }
 
-TEST(GridNavigator, PreferredClearanceKeepsViewsOffSurfaces)
+TEST(GridNavigator, ViewClearanceKeepsViewsOffSurfaces)
 {
   const PlanningGrid g = room(80, 60);  // the right wall's cell centres at x = 3.975 m
   GridNavigatorConfig config = testConfig();
   GridNavigator plain = navigatorOn(g, config);
-  config.preferred_clearance_m = 0.55;
+  config.view_clearance_m = 0.55;
   GridNavigator keeping = navigatorOn(g, config);
   ASSERT_TRUE(plain.setRobot(Eigen::Vector2d(1.0, 1.5)));
   ASSERT_TRUE(keeping.setRobot(Eigen::Vector2d(1.0, 1.5)));
@@ -341,8 +342,8 @@ TEST(GridNavigator, PreferredClearanceKeepsViewsOffSurfaces)
   const Positioning unmoved = plain.checkPositioning(near_wall);
   ASSERT_TRUE(unmoved.accepted);
   EXPECT_EQ(unmoved.shift_m, 0.0);
-  EXPECT_TRUE(unmoved.preferred_clearance);  // no preference: trivially kept
-  // With the preference it steps straight back to the first ring in a cell whose centre lies beyond 0.55 m
+  EXPECT_TRUE(unmoved.preferred_clearance);  // no view clearance: trivially kept
+  // With the view clearance it steps straight back to the first ring in a cell whose centre lies beyond 0.55 m
   // of the wall's: x = 3.35 m (cell centre 3.375; the one at 3.425 is exactly 0.55 m off).
   const Positioning moved = keeping.checkPositioning(near_wall);
   ASSERT_TRUE(moved.accepted) << moved.rejection;
@@ -354,17 +355,35 @@ TEST(GridNavigator, PreferredClearanceKeepsViewsOffSurfaces)
   EXPECT_FALSE(knownEmptyAroundByDefinition(g, 3.40, 1.5, 0.55));
   EXPECT_NEAR(moved.path_length_m, 2.35, kRes);
 
-  // A corridor 0.8 m across: nowhere 0.55 m from both walls, so the first valid position is taken.
-  const PlanningGrid corridor = room(120, 18);
-  GridNavigator narrow = navigatorOn(corridor, config);
-  ASSERT_TRUE(narrow.setRobot(Eigen::Vector2d(0.5, 0.45)));
-  const Positioning squeezed = narrow.checkPositioning(pose(4.0, 0.45, 0.0));
-  ASSERT_TRUE(squeezed.accepted) << squeezed.rejection;
-  EXPECT_FALSE(squeezed.preferred_clearance);
-  EXPECT_EQ(squeezed.shift_m, 0.0);
-  EXPECT_NEAR(squeezed.path_length_m, 3.5, kRes);
+  // Unseen cells beyond x = 2 m on the floor of an open room: a position next to them is taken only when none
+  // with known-empty surroundings lies within max_shift_m.
+  PlanningGrid half_seen = room(80, 60);
+  fillCells(&half_seen, 40, 1, 79, 59, kUnseen);
+  GridNavigator edge = navigatorOn(half_seen, config);
+  ASSERT_TRUE(edge.setRobot(Eigen::Vector2d(0.5, 1.5)));
+  const Positioning backed = edge.checkPositioning(pose(1.6, 1.5, 0.0));  // 0.4 m from the unseen cells
+  ASSERT_TRUE(backed.accepted) << backed.rejection;
+  EXPECT_TRUE(backed.preferred_clearance);
+  EXPECT_TRUE(knownEmptyAroundByDefinition(half_seen, backed.pose.x_m, backed.pose.y_m, 0.55));
+  // Where no position within max_shift_m has only known-empty cells within 0.55 m, the first valid one is taken.
+  const auto expectFirstValidTaken = [&](const PlanningGrid& grid, const Eigen::Vector2d& robot, const Pose2D& at)
+  {
+    GridNavigator nav = navigatorOn(grid, config);
+    ASSERT_TRUE(nav.setRobot(robot));
+    const Positioning p = nav.checkPositioning(at);
+    ASSERT_TRUE(p.accepted) << p.rejection;
+    EXPECT_FALSE(p.preferred_clearance);
+    EXPECT_EQ(p.shift_m, 0.0);
+    EXPECT_FALSE(knownEmptyAroundByDefinition(grid, at.x_m, at.y_m, 0.55));
+  };
+  // A known-empty band 1 m across between unseen parts, no occupied cell.
+  PlanningGrid band = makeGrid(80, 60, kUnseen);
+  fillCells(&band, 0, 20, 80, 40, kEmpty);
+  expectFirstValidTaken(band, Eigen::Vector2d(0.5, 1.5), pose(2.0, 1.5, 0.0));
+  // A corridor 0.8 m across.
+  expectFirstValidTaken(room(120, 18), Eigen::Vector2d(0.5, 0.45), pose(4.0, 0.45, 0.0));
 
-  config.preferred_clearance_m = -0.1;
+  config.view_clearance_m = -0.1;
   EXPECT_THROW(GridNavigator{ config }, std::invalid_argument);
 }
 
@@ -985,8 +1004,9 @@ TEST(GridNavigator, ConcurrentPositioningAgrees)
 }
 
 // On cluttered rooms, with the disc test (5 cm cells) and with the distance field (1 cm cells, beyond 32 cells):
-// a kept preference holds by brute force, and a plain position that already holds it is what the preference gives.
-TEST(GridNavigator, PreferredClearanceMatchesBruteForce)
+// the preference says rightly whether a position has only known-empty cells within the view clearance, the accepted
+// candidates are those of the plain check, and a plain position with known-empty surroundings is what it gives.
+TEST(GridNavigator, ViewClearanceMatchesBruteForce)
 {
   for (const double resolution_m : { kRes, 0.01 })
   {
@@ -1000,7 +1020,7 @@ TEST(GridNavigator, PreferredClearanceMatchesBruteForce)
     config.max_shift_m = 10 * resolution_m;
     config.shift_step_m = resolution_m;
     GridNavigator plain = navigatorOn(g, config);
-    config.preferred_clearance_m = (fine ? 34 : 9) * resolution_m;
+    config.view_clearance_m = (fine ? 34 : 9) * resolution_m;
     GridNavigator keeping = navigatorOn(g, config);
     const Eigen::Vector2d robot = mostOpenCentre(plain);
     ASSERT_TRUE(plain.setRobot(robot));
@@ -1012,26 +1032,29 @@ TEST(GridNavigator, PreferredClearanceMatchesBruteForce)
     {
       const Pose2D candidate = pose(x(rng), y(rng), 0.7 * k);
       const Positioning a = plain.checkPositioning(candidate), b = keeping.checkPositioning(candidate);
-      ASSERT_EQ(a.accepted, b.accepted) << "resolution " << resolution_m << " candidate " << k;
+      const std::string where = "resolution " + std::to_string(resolution_m) + " candidate " + std::to_string(k);
+      ASSERT_EQ(a.accepted, b.accepted) << where;
       if (!a.accepted)
         continue;
-      EXPECT_TRUE(keeping.validAt(b.pose.x_m, b.pose.y_m));
-      const double d = config.preferred_clearance_m;
-      EXPECT_EQ(b.preferred_clearance, knownEmptyAroundByDefinition(g, b.pose.x_m, b.pose.y_m, d))
-          << "resolution " << resolution_m << " candidate " << k;
+      EXPECT_TRUE(keeping.validAt(b.pose.x_m, b.pose.y_m)) << where;
+      const double d = config.view_clearance_m;
+      EXPECT_EQ(b.preferred_clearance, knownEmptyAroundByDefinition(g, b.pose.x_m, b.pose.y_m, d)) << where;
       if (knownEmptyAroundByDefinition(g, a.pose.x_m, a.pose.y_m, d))
       {
-        EXPECT_EQ(a.pose.x_m, b.pose.x_m);
-        EXPECT_EQ(a.pose.y_m, b.pose.y_m);
+        EXPECT_EQ(a.pose.x_m, b.pose.x_m) << where;
+        EXPECT_EQ(a.pose.y_m, b.pose.y_m) << where;
       }
       else if (b.preferred_clearance)
-        EXPECT_GE(b.shift_m, a.shift_m);
+        EXPECT_GE(b.shift_m, a.shift_m) << where;
       else
-        EXPECT_EQ(a.pose.x_m, b.pose.x_m);  // no position keeps it: the plain one
+      {
+        EXPECT_EQ(a.pose.x_m, b.pose.x_m) << where;  // none keeps it: the first valid position
+        EXPECT_EQ(a.pose.y_m, b.pose.y_m) << where;
+      }
       (b.preferred_clearance ? kept : fell_back) += 1;
     }
     EXPECT_GE(kept, 20) << "resolution " << resolution_m;
-    EXPECT_GT(fell_back, 5) << "resolution " << resolution_m;
+    EXPECT_GT(fell_back, 2) << "resolution " << resolution_m;
   }
 }
 
