@@ -27,7 +27,6 @@ constexpr int kMoves[8][2] = { { 1, 0 }, { -1, 0 }, { 0, 1 }, { 0, -1 }, { 1, 1 
 // Map cell flags.
 constexpr uint8_t kValid = 1;
 constexpr uint8_t kClearOfOccupied = 2;
-constexpr uint8_t kPreferredClear = 4;  // no non-empty cell within view_clearance_m
 // A cell centre exactly at a threshold distance counts as within it, despite rounding in radius / resolution.
 constexpr double kThresholdSlack = 1e-9;
 // Discs wider than this use the full distance transforms: the row test costs one pass per disc column, and the
@@ -193,8 +192,8 @@ uint64_t occupiedTops(uint64_t v) { return ((v | kTops) - kOnes * 50) & ~v & kTo
 /**
  * kValid / kClearOfOccupied flags of the cells of the window [ex0, ex0 + ew) x [ey0, ey0 + eh) inside the grid,
  * row-major: exactly the comparisons of the squared distances to the nearest occupied and non-empty cells with the
- * discs clearance_half and footprint_half (discHalfHeights; footprint_half no wider than clearance_half, empty
- * when unseen cells may be overhung). Per column the distance to the nearest feature, capped at K + 1 (K the clearance disc's half width),
+ * discs clearance_half and footprint_half (discHalfHeights; footprint_half empty when unseen cells may be
+ * overhung). Per column the distance to the nearest feature, capped at K + 1 (K the clearance disc's half width),
  * scanned down and up over bands of rows; then per row whether some column dx of a disc has a feature within its
  * half-height. Reads only the window and K + 1 cells around it, eight cells at a time. Widens *valid_box to the
  * valid cells.
@@ -412,8 +411,6 @@ std::string GridNavigatorConfig::validate() const
     return "robot_radius_m must be in (0, 10] m";
   if (!(std::isfinite(clearance_m) && clearance_m >= 0.0 && clearance_m <= 10.0))
     return "clearance_m must be in [0, 10] m";
-  if (!(std::isfinite(view_clearance_m) && view_clearance_m >= 0.0 && view_clearance_m <= 10.0))
-    return "view_clearance_m must be in [0, 10] m";
   if (!(std::isfinite(max_shift_m) && max_shift_m >= 0.0))
     return "max_shift_m must be finite and non-negative";
   if (!(std::isfinite(shift_step_m) && shift_step_m >= 1e-3))
@@ -451,7 +448,6 @@ void GridNavigator::setMap(const PlanningGrid& grid)
   robot_space_.window = CellWindow();
   robot_space_.start = -1;
   robot_cost_m_.clear();
-  view_clearance_ = config_.view_clearance_m > config_.robot_radius_m + config_.clearance_m;
   const int w = grid_.width;
   const int h = grid_.height;
 
@@ -511,37 +507,6 @@ void GridNavigator::setMap(const PlanningGrid& grid)
   }
   if (valid_box.x1 >= 0)
     valid_box_ = { valid_box.x0, valid_box.y0, valid_box.x1 - valid_box.x0 + 1, valid_box.y1 - valid_box.y0 + 1 };
-
-  if (!view_clearance_ || valid_box.x1 < 0)
-    return;
-  // Only valid cells need the preference: its flags over their bounding box.
-  const CellWindow& v = valid_box_;
-  const double rp = config_.view_clearance_m / grid_.resolution_m;
-  const double preferred_d2 = rp * rp * (1.0 + kThresholdSlack);
-  if (preferred_d2 < beyond_row_test * beyond_row_test)
-  {
-    // Validity with the view clearance disc as clearance and footprint (validityFlags wants the footprint no
-    // larger): no non-empty cell within it.
-    std::vector<uint8_t> preferred(static_cast<std::size_t>(v.width) * v.height);
-    CellBox unused = { w, h, -1, -1 };
-    const std::vector<int> disc = discHalfHeights(preferred_d2);
-    validityFlags(grid_, v.x0, v.y0, v.width, v.height, disc, disc, preferred.data(), &unused);
-    for (int iy = v.y0; iy < v.y0 + v.height; ++iy)
-    {
-      const uint8_t* in = &preferred[v.index(v.x0, iy)];
-      uint8_t* out = &flags_[e.index(v.x0, iy)];
-      for (int x = 0; x < v.width; ++x)
-        out[x] |= (in[x] & kValid) ? kPreferredClear : 0;
-    }
-  }
-  else
-  {
-    const DistanceFields& fields = distanceFields();
-    for (int iy = v.y0; iy < v.y0 + v.height; ++iy)
-      for (int ix = v.x0; ix < v.x0 + v.width; ++ix)
-        if (fields.d2_non_empty[grid_.index(ix, iy)] > preferred_d2)
-          flags_[e.index(ix, iy)] |= kPreferredClear;
-  }
 }
 
 const GridNavigator::DistanceFields& GridNavigator::distanceFields() const
@@ -590,11 +555,6 @@ bool GridNavigator::clearOfOccupied(int ix, int iy) const
         return false;
   }
   return true;
-}
-
-bool GridNavigator::preferredClear(int ix, int iy) const
-{
-  return !view_clearance_ || (flag_window_.contains(ix, iy) && (flags_[flag_window_.index(ix, iy)] & kPreferredClear));
 }
 
 bool GridNavigator::validCell(int ix, int iy) const
@@ -1122,23 +1082,7 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
   }
 
   bool any_valid = false;
-  // The first valid, reachable position with unseen or occupied cells within the view clearance: taken when no
-  // position has only known-empty ones there.
-  bool has_fallback = false;
-  Eigen::Vector2d fallback_position;
-  double fallback_shift_m = 0.0;
-  int32_t fallback_cell = -1;
-  const auto take = [&](const Eigen::Vector2d& p, double shift_m, int32_t i, bool preferred)
-  {
-    result.accepted = true;
-    result.pose.x_m = p.x();
-    result.pose.y_m = p.y();
-    result.shift_m = shift_m;
-    result.path_length_m = robotPathLength(i, p);
-    result.preferred_clearance = preferred;
-  };
-  // True (and result filled) when the position is valid, reachable and has only known-empty cells within the view
-  // clearance.
+  // True (and result filled) when the position is valid and reachable.
   const auto accept = [&](const Eigen::Vector2d& p, double shift_m)
   {
     int ix = 0, iy = 0;
@@ -1148,19 +1092,12 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
     const int32_t i = static_cast<int32_t>(robot_space_.window.index(ix, iy));
     if (robot_cost_m_.empty() || !std::isfinite(robot_cost_m_[i]))
       return false;
-    if (preferredClear(ix, iy))
-    {
-      take(p, shift_m, i, true);
-      return true;
-    }
-    if (!has_fallback)
-    {
-      has_fallback = true;
-      fallback_position = p;
-      fallback_shift_m = shift_m;
-      fallback_cell = i;
-    }
-    return false;
+    result.accepted = true;
+    result.pose.x_m = p.x();
+    result.pose.y_m = p.y();
+    result.shift_m = shift_m;
+    result.path_length_m = robotPathLength(i, p);
+    return true;
   };
 
   const Eigen::Vector2d centre(candidate.x_m, candidate.y_m);
@@ -1180,11 +1117,6 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
       if (accept(centre + radius_m * Eigen::Vector2d(std::cos(a), std::sin(a)), radius_m))
         return result;
     }
-  }
-  if (has_fallback)
-  {
-    take(fallback_position, fallback_shift_m, fallback_cell, false);
-    return result;
   }
   result.rejection = any_valid ? "unreachable" : no_valid();
   return result;

@@ -429,10 +429,8 @@ private:
   }
 
   /// A sweep on a long drive: its local map is registered and mapped as a view's, but it is no
-  /// planned view (not counted, not blacklisted). Sets localization_only when the registration was rejected
-  /// and the one before it too (odometry alone over one leg stays within a few centimetres; asking for a
-  /// localization view at every rejected stop sent the robot back and forth between a localization view and
-  /// the goal beyond the stop); returns how the exploration ends when the sweep could not be taken.
+  /// planned view (not counted, not blacklisted). Sets localization_only when the registration was rejected;
+  /// returns how the exploration ends when the sweep could not be taken.
   std::optional<ExplorationEnd> stopOnTheWay(bool* localization_only, std::string* error)
   {
     RegistrationReport::ConstPtr report;
@@ -442,8 +440,7 @@ private:
     if (scanned != Outcome::kSucceeded)
       return ExplorationEnd::kFailed;
     feedback_.localization_stops = ++localization_stops_;
-    *localization_only = !report->accepted && last_registration_rejected_;
-    last_registration_rejected_ = !report->accepted;
+    *localization_only = !report->accepted;
     NODELET_INFO("localization stop %u: %s", localization_stops_,
                  report->accepted ? "registered" : ("not registered: " + report->reason).c_str());
     if (report->lost)
@@ -598,8 +595,6 @@ private:
     bool localization_only = false;
     bool scan_here = true;
     int consecutive_aborts = 0;
-    last_registration_rejected_ = false;
-    double path_at_last_view_m = 0.0;
     while (ros::ok() && !shutting_down_)
     {
       if (!waitWhilePaused())
@@ -625,8 +620,7 @@ private:
         // optimism) it will not see on a second try either, and the loop would never end.
         if (const std::optional<Pose2D> here = robotPose())
           progress.blacklist(Eigen::Vector2d(here->x_m, here->y_m));
-        localization_only = last_registration_rejected_ = !report->accepted;
-        path_at_last_view_m = progress.pathLengthM();
+        localization_only = !report->accepted;
         if (report->lost)
         {
           std::string error;
@@ -715,12 +709,6 @@ private:
         return end(ExplorationEnd::kNoReachableView, "every view lies outside the boundary");
 
       const ViewCandidateArray& candidates = plan.response.candidates;
-      const bool chosen_listed = candidates.chosen >= 0 &&
-                                 static_cast<std::size_t>(candidates.chosen) < candidates.candidates.size();
-      const double planned_path_m =
-          chosen_listed && std::isfinite(candidates.candidates[candidates.chosen].path_length_m) ?
-              candidates.candidates[candidates.chosen].path_length_m :
-              0.0;
       char line[256];
       std::snprintf(line, sizeof(line),
                     "view %u: known %.1f m^2, path %.2f m, decision %.1f ms over %zu candidates; next (%.2f, %.2f)",
@@ -743,16 +731,6 @@ private:
         // Localized on the way: plan again from here, with what this stop mapped.
         if (const std::optional<ExplorationEnd> ended = stopOnTheWay(&localization_only, &error))
           return end(*ended, *ended == ExplorationEnd::kFailed ? error : "");
-        // Plans that keep changing their minds (goals in turn, none reached) would drive for ever: a goal
-        // not reached after twice its path and two legs more since the last view is dropped.
-        const double driven_m = progress.pathLengthM() - path_at_last_view_m;
-        if (driven_m > 2.0 * (planned_path_m + max_leg_m_))
-        {
-          NODELET_WARN("%.1f m driven since the last view and (%.2f, %.2f), %.1f m away when planned, not reached: "
-                       "blacklisted", driven_m, view->x_m, view->y_m, planned_path_m);
-          progress.blacklist(Eigen::Vector2d(view->x_m, view->y_m));
-          path_at_last_view_m = progress.pathLengthM();
-        }
         scan_here = false;
         continue;
       }
@@ -788,7 +766,6 @@ private:
   std::uint32_t localization_stops_ = 0;
   double blacklist_radius_m_ = 0.5;
   int max_consecutive_aborts_ = 5;
-  bool last_registration_rejected_ = false;  // the latest view's or stop's
 
   tf2_ros::Buffer tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;

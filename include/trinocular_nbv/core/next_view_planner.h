@@ -24,16 +24,7 @@ namespace trinocular_nbv
 struct NextViewPlannerConfig
 {
   CandidateGeneratorConfig generation;  ///< step 1
-  /// Step 2. Views prefer positions with only known-empty cells within 0.55 m (view_clearance_m): the sweep pans
-  /// the sensor (about 0.1 m off the pan axis) all round, and a surface nearer than the triangulation's nearest
-  /// depth (0.4 m) gives no points of its own but stripes matched to wrong planes. The mapper drops the directions
-  /// of mapped ones (OccupancyMapperConfig::blind_range_m); unseen ones it cannot know, so they count as much.
-  GridNavigatorConfig navigation = []
-  {
-    GridNavigatorConfig c;
-    c.view_clearance_m = 0.55;
-    return c;
-  }();
+  GridNavigatorConfig navigation;       ///< step 2
   ViewPredictorConfig prediction;       ///< step 3
   ViewDecisionConfig decision;          ///< step 4
   /// Exploration is complete when no positioned candidate would reveal more than this; 40 cells of 5 cm
