@@ -183,7 +183,8 @@ if(CATKIN_ENABLE_TESTING)
           view_acquisition bad_input_acquisition mapping bad_input_mapping sim_base localization
           bad_input_localization rejection_kidnap rejection_featureless planner navigation exploration
           exploration_faults exploration_unreachable_target replay rviz_screenshot driven_route exception_boundary
-          load clock_loop kidnap_lost navigation_restart sim_time_no_clock)
+          load clock_loop kidnap_lost navigation_restart sim_time_no_clock exploration_simple_room_full
+          exploration_simple_room_target exploration_office_target)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

@@ -277,19 +277,28 @@ void BM_Decision(benchmark::State& state)
       std::count_if(plan.candidates.begin(), plan.candidates.end(), [](const CandidateView& c) { return !c.rejected; }));
 }
 
-// Args: map_m. Positioning's per-decision preparation: setMap (validity) and setRobot (Dijkstra from the first
-// candidate, as in BM_Decision), on a fresh navigator as NextViewPlanner::evaluate does.
+/// The navigator's defaults with view_clearance_m from a case's argument [cm]: 0 (off) or the planner's.
+GridNavigatorConfig navigatorConfig(int64_t view_clearance_cm)
+{
+  GridNavigatorConfig config;
+  config.view_clearance_m = 0.01 * static_cast<double>(view_clearance_cm);
+  return config;
+}
+
+// Args: map_m, view_clearance_cm. Positioning's per-decision preparation: setMap (validity) and setRobot (Dijkstra
+// from the first candidate, as in BM_Decision), on a fresh navigator as NextViewPlanner::evaluate does.
 void BM_Navigation(benchmark::State& state)
 {
   const Scene& s = scene(static_cast<int>(state.range(0)), kExplored, kCandidateCounts[2]);
   const Eigen::Vector2d robot(s.candidates.front().x_m, s.candidates.front().y_m);
+  const GridNavigatorConfig config = navigatorConfig(state.range(1));
   for (auto _ : state)
   {
-    GridNavigator navigator;
+    GridNavigator navigator(config);
     navigator.setMap(s.grid);
     benchmark::DoNotOptimize(navigator.setRobot(robot));
   }
-  GridNavigator navigator;
+  GridNavigator navigator(config);
   navigator.setMap(s.grid);
   navigator.setRobot(robot);
   std::size_t valid = 0, reachable = 0;
@@ -304,13 +313,14 @@ void BM_Navigation(benchmark::State& state)
   state.counters["reachable_cells"] = static_cast<double>(reachable);
 }
 
-// Args: map_m. The positioning checks of 1000 candidates right after setRobot (BM_Navigation's, untimed): they
-// share what they learn of the robot's paths, so a navigator reused across iterations would time less.
+// Args: map_m, view_clearance_cm. The positioning checks of 1000 candidates right after setRobot (BM_Navigation's,
+// untimed): they share what they learn of the robot's paths, so a navigator reused across iterations would time
+// less.
 void BM_Positioning(benchmark::State& state)
 {
   const Scene& s = scene(static_cast<int>(state.range(0)), kExplored, kCandidateCounts[2]);
   const Eigen::Vector2d robot(s.candidates.front().x_m, s.candidates.front().y_m);
-  GridNavigator navigator;
+  GridNavigator navigator(navigatorConfig(state.range(1)));
   navigator.setMap(s.grid);
   double total_length_m = 0.0;
   int accepted = 0;
@@ -339,9 +349,11 @@ void BM_Positioning(benchmark::State& state)
 
 void navigationCases(benchmark::internal::Benchmark* b)
 {
-  b->ArgNames({"map_m"});
-  for (int size : kMapSizesM)
-    b->Args({size});
+  b->ArgNames({"map_m", "view_clearance_cm"});
+  const int64_t planner_clearance_cm = std::lround(100.0 * NextViewPlannerConfig().navigation.view_clearance_m);
+  for (int64_t clearance_cm : { int64_t{ 0 }, planner_clearance_cm })
+    for (int size : kMapSizesM)
+      b->Args({size, clearance_cm});
   b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.3);
 }
 
@@ -415,6 +427,14 @@ public:
                {"grid_cells", "valid_cells", "reachable_cells"}, true);
     printStage("Positioning: checkPositioning of 1000 candidates", "BM_Positioning",
                {"candidates", "accepted", "mean_path_m"}, true);
+    const std::string clearance_cm =
+        std::to_string(std::lround(100.0 * NextViewPlannerConfig().navigation.view_clearance_m));
+    std::printf("\nThe view clearance's cost on the 40 m map [ms, CPU]: setMap + setRobot %.2f -> %.2f, 1000 checks "
+                "%.2f -> %.2f\n",
+                cpuMs("BM_Navigation", "map_m:40/view_clearance_cm:0"),
+                cpuMs("BM_Navigation", "map_m:40/view_clearance_cm:" + clearance_cm),
+                cpuMs("BM_Positioning", "map_m:40/view_clearance_cm:0"),
+                cpuMs("BM_Positioning", "map_m:40/view_clearance_cm:" + clearance_cm));
     printStage("Whole decision on given candidates (positioning, prediction, decision)", "BM_Decision",
                {"positioning_ms", "prediction_ms", "reachable"}, true);
     std::printf("\nDecision [ms, CPU] by map size and candidate count:\n  %-10s", "map");

@@ -37,6 +37,10 @@ ray_width_rad: 0.007
 max_ray_gap_rad: 0.061
 # Neighbouring ray ends at most this far apart may be joined into one surface [m]. Default 0.5.
 join_gap_m: 0.5
+# A frame's points in a direction in which the map already holds an occupied cell nearer than this to the
+# sensor are dropped: the triangulation sees nothing nearer than 0.4 m, and stripes on such a surface
+# matched to wrong planes give points behind it [m]. 0 keeps all. Default 0.45.
+blind_range_m: 0.45
 # Joining needs the segment to make at least this angle with the farther ray; smaller angles are depth
 # discontinuities that leave the shadow unseen (an occlusion boundary) [rad]. Default 0.17.
 min_join_angle_rad: 0.17

@@ -48,6 +48,11 @@ robot_radius_m: 0.18
 clearance_m: 0.05
 max_shift_m: 0.5
 shift_step_m: 0.05
+# Positioning prefers a position (within max_shift_m) with only known-empty cells this far around, else
+# takes the first valid one: a surface nearer to the panning sensor than the triangulation's min_range_m
+# (0.4 m, the sensor 0.1 m off the pan axis) yields wrongly matched points behind it; the mapper drops the
+# directions of mapped ones (blind_range_m), unseen ones it cannot know. 0 turns it off. Default 0.55 [m].
+view_clearance_m: 0.55
 
 # Sensor data prediction (step 3): range [m], camera field [rad], the head's pan half-range [rad]; the
 # field widened by the pan range (default: a full circle). min_range_m is the triangulation's: nearer

@@ -192,8 +192,8 @@ uint64_t occupiedTops(uint64_t v) { return ((v | kTops) - kOnes * 50) & ~v & kTo
 /**
  * kValid / kClearOfOccupied flags of the cells of the window [ex0, ex0 + ew) x [ey0, ey0 + eh) inside the grid,
  * row-major: exactly the comparisons of the squared distances to the nearest occupied and non-empty cells with the
- * discs clearance_half and footprint_half (discHalfHeights; footprint_half empty when unseen cells may be
- * overhung). Per column the distance to the nearest feature, capped at K + 1 (K the clearance disc's half width),
+ * discs clearance_half and footprint_half (discHalfHeights; footprint_half no wider than clearance_half, empty
+ * when unseen cells may be overhung). Per column the distance to the nearest feature, capped at K + 1 (K the clearance disc's half width),
  * scanned down and up over bands of rows; then per row whether some column dx of a disc has a feature within its
  * half-height. Reads only the window and K + 1 cells around it, eight cells at a time. Widens *valid_box to the
  * valid cells.
@@ -411,6 +411,8 @@ std::string GridNavigatorConfig::validate() const
     return "robot_radius_m must be in (0, 10] m";
   if (!(std::isfinite(clearance_m) && clearance_m >= 0.0 && clearance_m <= 10.0))
     return "clearance_m must be in [0, 10] m";
+  if (!(std::isfinite(view_clearance_m) && view_clearance_m >= 0.0 && view_clearance_m <= 10.0))
+    return "view_clearance_m must be in [0, 10] m";
   if (!(std::isfinite(max_shift_m) && max_shift_m >= 0.0))
     return "max_shift_m must be finite and non-negative";
   if (!(std::isfinite(shift_step_m) && shift_step_m >= 1e-3))
@@ -507,6 +509,29 @@ void GridNavigator::setMap(const PlanningGrid& grid)
   }
   if (valid_box.x1 >= 0)
     valid_box_ = { valid_box.x0, valid_box.y0, valid_box.x1 - valid_box.x0 + 1, valid_box.y1 - valid_box.y0 + 1 };
+
+  view_clearance_ = config_.view_clearance_m > config_.robot_radius_m + config_.clearance_m;
+  column_window_ = CellWindow();
+  non_empty_below_.clear();
+  if (!view_clearance_ || valid_box.x1 < 0)
+    return;
+  const double rp = config_.view_clearance_m / grid_.resolution_m;
+  view_clearance_half_heights_ = discHalfHeights(rp * rp * (1.0 + kThresholdSlack));
+  // Only valid cells are asked about: the column counts over their box and the disc around it.
+  const int k = static_cast<int>(view_clearance_half_heights_.size()) - 1;
+  const int x0 = std::max(0, valid_box_.x0 - k), y0 = std::max(0, valid_box_.y0 - k);
+  column_window_ = { x0, y0, std::min(w, valid_box_.x0 + valid_box_.width + k) - x0,
+                     std::min(h, valid_box_.y0 + valid_box_.height + k) - y0 };
+  const CellWindow& cw = column_window_;
+  non_empty_below_.assign(static_cast<std::size_t>(cw.width) * (cw.height + 1), 0);
+  for (int iy = cw.y0; iy < cw.y0 + cw.height; ++iy)
+  {
+    const int8_t* row = &grid_.values[grid_.index(cw.x0, iy)];
+    const uint16_t* below = &non_empty_below_[static_cast<std::size_t>(iy - cw.y0) * cw.width];
+    uint16_t* above = &non_empty_below_[static_cast<std::size_t>(iy - cw.y0 + 1) * cw.width];
+    for (int x = 0; x < cw.width; ++x)
+      above[x] = static_cast<uint16_t>(below[x] + (emptyValue(row[x]) ? 0 : 1));
+  }
 }
 
 const GridNavigator::DistanceFields& GridNavigator::distanceFields() const
@@ -553,6 +578,27 @@ bool GridNavigator::clearOfOccupied(int ix, int iy) const
     for (int dy = -half; dy <= half; ++dy)
       if (grid_.occupied(ix + dx, iy + dy))
         return false;
+  }
+  return true;
+}
+
+bool GridNavigator::preferredClear(int ix, int iy) const
+{
+  if (!view_clearance_)
+    return true;
+  // Per column of the disc, no non-empty cell in its run of rows; the outside of the grid counts as non-empty.
+  const int k = static_cast<int>(view_clearance_half_heights_.size()) - 1;
+  const CellWindow& cw = column_window_;
+  for (int dx = -k; dx <= k; ++dx)
+  {
+    const int x = ix + dx;
+    const int half = view_clearance_half_heights_[std::abs(dx)];
+    if (x < 0 || x >= grid_.width || iy - half < 0 || iy + half >= grid_.height)
+      return false;
+    const std::size_t column = static_cast<std::size_t>(x - cw.x0);
+    if (non_empty_below_[static_cast<std::size_t>(iy + half + 1 - cw.y0) * cw.width + column] !=
+        non_empty_below_[static_cast<std::size_t>(iy - half - cw.y0) * cw.width + column])
+      return false;
   }
   return true;
 }
@@ -1081,8 +1127,25 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
     return result;
   }
 
+  const Eigen::Vector2d centre(candidate.x_m, candidate.y_m);
   bool any_valid = false;
-  // True (and result filled) when the position is valid and reachable.
+  // The first valid, reachable position with unseen or occupied cells within the view clearance: taken when no
+  // position has only known-empty ones there.
+  bool has_fallback = false;
+  Eigen::Vector2d fallback_position;
+  double fallback_shift_m = 0.0;
+  int32_t fallback_cell = -1;
+  const auto take = [&](const Eigen::Vector2d& p, double shift_m, int32_t i, bool preferred)
+  {
+    result.accepted = true;
+    result.pose.x_m = p.x();
+    result.pose.y_m = p.y();
+    result.shift_m = shift_m;
+    result.path_length_m = robotPathLength(i, p);
+    result.preferred_clearance = preferred;
+  };
+  // True (and result filled) when the position is valid, reachable and has only known-empty cells within the view
+  // clearance.
   const auto accept = [&](const Eigen::Vector2d& p, double shift_m)
   {
     int ix = 0, iy = 0;
@@ -1092,15 +1155,21 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
     const int32_t i = static_cast<int32_t>(robot_space_.window.index(ix, iy));
     if (robot_cost_m_.empty() || !std::isfinite(robot_cost_m_[i]))
       return false;
-    result.accepted = true;
-    result.pose.x_m = p.x();
-    result.pose.y_m = p.y();
-    result.shift_m = shift_m;
-    result.path_length_m = robotPathLength(i, p);
-    return true;
+    if (preferredClear(ix, iy))
+    {
+      take(p, shift_m, i, true);
+      return true;
+    }
+    if (!has_fallback)
+    {
+      has_fallback = true;
+      fallback_position = p;
+      fallback_shift_m = shift_m;
+      fallback_cell = i;
+    }
+    return false;
   };
 
-  const Eigen::Vector2d centre(candidate.x_m, candidate.y_m);
   if (accept(centre, 0.0))
     return result;
   const int rings = static_cast<int>(std::floor(config_.max_shift_m / config_.shift_step_m + 1e-9));
@@ -1117,6 +1186,11 @@ Positioning GridNavigator::checkPositioning(const Pose2D& candidate) const
       if (accept(centre + radius_m * Eigen::Vector2d(std::cos(a), std::sin(a)), radius_m))
         return result;
     }
+  }
+  if (has_fallback)
+  {
+    take(fallback_position, fallback_shift_m, fallback_cell, false);
+    return result;
   }
   result.rejection = any_valid ? "unreachable" : no_valid();
   return result;

@@ -176,8 +176,11 @@ ViewPlan NextViewPlanner::evaluate(const PlanningGrid& grid, const Pose2D& robot
     result.prediction_time_ms += millisecondsSince(predict);
     best_gain = std::max(best_gain, candidate.gain_cells);
 
-    candidate.target_distance_m = target ? (Eigen::Vector2d(candidate.pose.x_m, candidate.pose.y_m) - *target).norm()
-                                         : candidate.path_length_m;
+    // A localization view re-registers a pose odometry alone carried: the nearer it is, the better, whatever
+    // the target (on the office, views towards E sent the robot back 5 m to a room corner after every miss).
+    candidate.target_distance_m = target && !request.localization_only ?
+                                      (Eigen::Vector2d(candidate.pose.x_m, candidate.pose.y_m) - *target).norm() :
+                                      candidate.path_length_m;
   }
 
   result.chosen = decision_.decide(&result.candidates);

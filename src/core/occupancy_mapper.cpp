@@ -170,7 +170,8 @@ struct PolarPoint
   bool hit;
 };
 
-FrameRays buildRays(const MapFrame& frame, const OccupancyMapperConfig& config)
+/// blind: OcclusionHorizon bins whose points are dropped (empty: none).
+FrameRays buildRays(const MapFrame& frame, const OccupancyMapperConfig& config, const std::vector<uint8_t>& blind)
 {
   FrameRays out;
   out.origin = frame.sensor_origin_map.head<2>();
@@ -185,7 +186,10 @@ FrameRays buildRays(const MapFrame& frame, const OccupancyMapperConfig& config)
     const double range = d.norm();
     if (range < 1e-6)
       continue;
-    points.push_back({std::atan2(d.y(), d.x()), range, xy, p.z() >= config.min_obstacle_height_m});
+    const double azimuth = std::atan2(d.y(), d.x());
+    if (!blind.empty() && blind[OcclusionHorizon::bin(azimuth)])
+      continue;
+    points.push_back({azimuth, range, xy, p.z() >= config.min_obstacle_height_m});
   }
   std::sort(points.begin(), points.end(),
             [](const PolarPoint& a, const PolarPoint& b) { return a.azimuth_rad < b.azimuth_rad; });
@@ -382,6 +386,8 @@ std::string OccupancyMapperConfig::validate() const
     return "join_gap_m must be non-negative";
   if (!(std::isfinite(min_join_angle_rad) && min_join_angle_rad >= 0.0 && min_join_angle_rad <= M_PI / 2))
     return "min_join_angle_rad must be in [0, pi/2]";
+  if (!(std::isfinite(blind_range_m) && blind_range_m >= 0.0 && blind_range_m < max_range_m))
+    return "blind_range_m must be in [0, max_range_m)";
   if (!(free_threshold > 0.0 && free_threshold < 0.5 && occupied_threshold > 0.5 && occupied_threshold < 1.0))
     return "needs 0 < free_threshold < 0.5 < occupied_threshold < 1";
   // One observation must decide a fresh cell, else a single sweep would leave cells undecided.
@@ -537,7 +543,7 @@ std::size_t OccupancyMapper::insert(const std::vector<MapFrame>& local_map)
     if (!frame.sensor_origin_map.allFinite() || std::abs(frame.sensor_origin_map.x()) > reach ||
         std::abs(frame.sensor_origin_map.y()) > reach)
       continue;
-    frames.push_back(buildRays(frame, config_));
+    frames.push_back(buildRays(frame, config_, blindDirections(frame.sensor_origin_map.head<2>())));
     extend(frames.back().origin);
     for (const Ray& ray : frames.back().rays)
     {
@@ -584,6 +590,40 @@ std::size_t OccupancyMapper::insert(const std::vector<MapFrame>& local_map)
       observed_[index] = 1;
     }
   return frames.size();
+}
+
+std::vector<uint8_t> OccupancyMapper::blindDirections(const Eigen::Vector2d& origin) const
+{
+  std::vector<uint8_t> blind;
+  const double res = resolution();
+  const double range = config_.blind_range_m;
+  if (!(range > 0.0))
+    return blind;
+  int cx = 0, cy = 0;
+  cellOf(origin.x(), origin.y(), &cx, &cy);
+  const int reach = static_cast<int>(std::ceil(range / res)) + 1;
+  const double half_diagonal = res * M_SQRT1_2;
+  constexpr double kBinRad = 2.0 * M_PI / OcclusionHorizon::kBins;
+  for (int iy = cy - reach; iy <= cy + reach; ++iy)
+    for (int ix = cx - reach; ix <= cx + reach; ++ix)
+    {
+      if (state(ix, iy) != CellState::kOccupied)
+        continue;
+      const Eigen::Vector2d d(origin_x() + (ix + 0.5) * res - origin.x(), origin_y() + (iy + 0.5) * res - origin.y());
+      const double r = d.norm();
+      // The sensor's own cell (a robot never stands on an occupied cell) says nothing about a direction.
+      if (r > range || r < res)
+        continue;
+      if (blind.empty())
+        blind.assign(OcclusionHorizon::kBins, 0);
+      const double azimuth = std::atan2(d.y(), d.x());
+      const double half_width = std::asin(std::min(1.0, half_diagonal / r));
+      const int bins = static_cast<int>(std::ceil(half_width / kBinRad));
+      const int centre = OcclusionHorizon::bin(azimuth);
+      for (int k = -bins; k <= bins; ++k)
+        blind[((centre + k) % OcclusionHorizon::kBins + OcclusionHorizon::kBins) % OcclusionHorizon::kBins] = 1;
+    }
+  return blind;
 }
 
 std::vector<std::pair<int, int>> OccupancyMapper::occlusionBoundary() const

@@ -64,7 +64,7 @@ private:
     kAborted,
     kCancelled,  // the exploration was cancelled (preempted) meanwhile
     kTimedOut,
-    kLegEnded,   // a drive stopped after max_leg_m to localize
+    kLegEnded,   // a drive stopped to localize: after max_leg_m or a pause
     kServerLost  // move_base went away during a goal and did not come back
   };
 
@@ -198,9 +198,12 @@ private:
     }
   }
 
-  /// Blocks while paused (the mission pauses between steps); false when cancelled meanwhile.
-  bool waitWhilePaused()
+  /// Blocks while paused (the mission pauses between steps); false when cancelled meanwhile. `was_paused`
+  /// tells whether it held: the robot may have been carried meanwhile.
+  bool waitWhilePaused(bool* was_paused = nullptr)
   {
+    if (was_paused)
+      *was_paused = paused_;
     if (paused_)
       publishState("paused");
     while (paused_ && ros::ok() && !shutting_down_)
@@ -249,9 +252,35 @@ private:
     return last_initial_pose_ > stamp;
   }
 
+  /// The acquisition refuses a base that moves during its sweep, and navigation backs off from a contact
+  /// after it aborted the goal: waits until the robot pose has held still for kStillS of ROS time (at most
+  /// kStillTimeoutS of wall time; the acquisition then says why it could not sweep).
+  void waitUntilStill()
+  {
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kStillTimeoutS);
+    std::optional<Pose2D> held = robotPose();
+    ros::Time since = ros::Time::now();
+    while (ros::ok() && !shutting_down_ && !server_->isPreemptRequested() && ros::WallTime::now() < deadline)
+    {
+      ros::WallDuration(0.05).sleep();
+      const std::optional<Pose2D> pose = robotPose();
+      const ros::Time now = ros::Time::now();
+      const bool moved = !pose || !held || std::hypot(pose->x_m - held->x_m, pose->y_m - held->y_m) > 0.002 ||
+                         std::abs(std::remainder(pose->yaw_rad - held->yaw_rad, 2.0 * M_PI)) > 0.005;
+      if (moved || now < since)  // moving, or the clock jumped back
+      {
+        held = pose;
+        since = now;
+      }
+      else if (now - since >= ros::Duration(kStillS))
+        return;
+    }
+  }
+
   /// Takes one view and waits for its registration report.
   Outcome scan(RegistrationReport::ConstPtr* report, std::string* error, bool leg_stop = false)
   {
+    waitUntilStill();
     // A stop on the way sweeps as a view does: narrower sweeps registered worse (5 cm off beside an obstacle).
     publishState(leg_stop ? "localizing" : "scanning");
     acquire_->sendGoal(AcquireViewGoal());  // zero: the acquisition's full default sweep
@@ -289,8 +318,9 @@ private:
     return Outcome::kSucceeded;
   }
 
-  /// Drives to pose through move_base, counting the path; cancels on preemption, holds while paused. Stops
-  /// (kLegEnded) once max_leg_m was driven since the last scan: odometry drifts between registrations.
+  /// Drives to pose through move_base, counting the path; cancels on preemption. Stops (kLegEnded) once
+  /// max_leg_m was driven since the last scan (odometry drifts between registrations) and after a pause (the
+  /// robot may have been carried while it held, which odometry does not see).
   /// A move_base that goes away mid-goal (killed, restarted) is waited for up to server_timeout_s and given the
   /// goal again: its loss is no fault of the goal, so it is not blacklisted (kServerLost when it stays away).
   Outcome navigate(const Pose2D& goal_pose, ExplorationProgress* progress, std::string* error)
@@ -357,10 +387,7 @@ private:
       if (paused_)
       {
         move_base_->cancelGoal();
-        if (!waitWhilePaused())
-          return Outcome::kCancelled;
-        publishState("navigating");
-        move_base_->sendGoal(goal);
+        return waitWhilePaused() ? Outcome::kLegEnded : Outcome::kCancelled;
       }
       if (ros::WallTime::now() > deadline)
       {
@@ -428,19 +455,37 @@ private:
     return true;
   }
 
+  /// scan(), tried again up to kViewRetries times: a sweep can fail once for a passing cause (a transform late on a
+  /// loaded machine).
+  Outcome scanWithRetries(RegistrationReport::ConstPtr* report, std::string* error, bool leg_stop)
+  {
+    Outcome scanned = scan(report, error, leg_stop);
+    for (int retry = 1; retry <= kViewRetries && scanned != Outcome::kSucceeded && scanned != Outcome::kCancelled;
+         ++retry)
+    {
+      NODELET_WARN("%s failed (%s): trying again (%d of %d)", leg_stop ? "localization stop" : "view", error->c_str(),
+                   retry, kViewRetries);
+      scanned = scan(report, error, leg_stop);
+    }
+    return scanned;
+  }
+
   /// A sweep on a long drive: its local map is registered and mapped as a view's, but it is no
-  /// planned view (not counted, not blacklisted). Sets localization_only when the registration was rejected;
-  /// returns how the exploration ends when the sweep could not be taken.
+  /// planned view (not counted, not blacklisted). Sets localization_only when the registration was rejected
+  /// and the one before it too (odometry alone over one leg stays within a few centimetres; asking for a
+  /// localization view at every rejected stop sent the robot back and forth between a localization view and
+  /// the goal beyond the stop); returns how the exploration ends when the sweep could not be taken.
   std::optional<ExplorationEnd> stopOnTheWay(bool* localization_only, std::string* error)
   {
     RegistrationReport::ConstPtr report;
-    const Outcome scanned = scan(&report, error, true);
+    const Outcome scanned = scanWithRetries(&report, error, true);
     if (scanned == Outcome::kCancelled)
       return ExplorationEnd::kCancelled;
     if (scanned != Outcome::kSucceeded)
       return ExplorationEnd::kFailed;
     feedback_.localization_stops = ++localization_stops_;
-    *localization_only = !report->accepted;
+    *localization_only = !report->accepted && last_registration_rejected_;
+    last_registration_rejected_ = !report->accepted;
     NODELET_INFO("localization stop %u: %s", localization_stops_,
                  report->accepted ? "registered" : ("not registered: " + report->reason).c_str());
     if (report->lost)
@@ -595,22 +640,25 @@ private:
     bool localization_only = false;
     bool scan_here = true;
     int consecutive_aborts = 0;
+    last_registration_rejected_ = false;
+    double path_at_last_view_m = 0.0;
     while (ros::ok() && !shutting_down_)
     {
-      if (!waitWhilePaused())
+      bool was_paused = false;
+      if (!waitWhilePaused(&was_paused))
         return end(ExplorationEnd::kCancelled, "");
+      if (was_paused && !scan_here)
+      {
+        // Carried while paused, perhaps: registered where it stands before planning from there.
+        std::string error;
+        if (const std::optional<ExplorationEnd> ended = stopOnTheWay(&localization_only, &error))
+          return end(*ended, *ended == ExplorationEnd::kFailed ? error : "");
+      }
       if (scan_here)
       {
         RegistrationReport::ConstPtr report;
         std::string error;
-        Outcome scanned = scan(&report, &error);
-        // A sweep can fail once for a passing cause (a transform late on a loaded machine): try again.
-        for (int retry = 1; retry <= kViewRetries && scanned != Outcome::kSucceeded && scanned != Outcome::kCancelled;
-             ++retry)
-        {
-          NODELET_WARN("view failed (%s): trying again (%d of %d)", error.c_str(), retry, kViewRetries);
-          scanned = scan(&report, &error);
-        }
+        const Outcome scanned = scanWithRetries(&report, &error, false);
         if (scanned == Outcome::kCancelled)
           return end(ExplorationEnd::kCancelled, "");
         if (scanned != Outcome::kSucceeded)
@@ -620,7 +668,8 @@ private:
         // optimism) it will not see on a second try either, and the loop would never end.
         if (const std::optional<Pose2D> here = robotPose())
           progress.blacklist(Eigen::Vector2d(here->x_m, here->y_m));
-        localization_only = !report->accepted;
+        localization_only = last_registration_rejected_ = !report->accepted;
+        path_at_last_view_m = progress.pathLengthM();
         if (report->lost)
         {
           std::string error;
@@ -675,6 +724,12 @@ private:
       publishState("planning");
       PlanView plan;
       plan.request.localization_only = localization_only;
+      plan.request.has_target = target.has_value();
+      if (target)
+      {
+        plan.request.target.x = target->x();
+        plan.request.target.y = target->y();
+      }
       plan.request.blacklist_radius_m = blacklist_radius_m_;
       for (const Eigen::Vector2d& p : progress.blacklisted())
       {
@@ -709,6 +764,12 @@ private:
         return end(ExplorationEnd::kNoReachableView, "every view lies outside the boundary");
 
       const ViewCandidateArray& candidates = plan.response.candidates;
+      const bool chosen_listed = candidates.chosen >= 0 &&
+                                 static_cast<std::size_t>(candidates.chosen) < candidates.candidates.size();
+      const double planned_path_m =
+          chosen_listed && std::isfinite(candidates.candidates[candidates.chosen].path_length_m) ?
+              candidates.candidates[candidates.chosen].path_length_m :
+              0.0;
       char line[256];
       std::snprintf(line, sizeof(line),
                     "view %u: known %.1f m^2, path %.2f m, decision %.1f ms over %zu candidates; next (%.2f, %.2f)",
@@ -731,6 +792,16 @@ private:
         // Localized on the way: plan again from here, with what this stop mapped.
         if (const std::optional<ExplorationEnd> ended = stopOnTheWay(&localization_only, &error))
           return end(*ended, *ended == ExplorationEnd::kFailed ? error : "");
+        // Plans that keep changing their minds (goals in turn, none reached) would drive for ever: a goal
+        // not reached after twice its path and two legs more since the last view is dropped.
+        const double driven_m = progress.pathLengthM() - path_at_last_view_m;
+        if (driven_m > 2.0 * (planned_path_m + max_leg_m_))
+        {
+          NODELET_WARN("%.1f m driven since the last view and (%.2f, %.2f), %.1f m away when planned, not reached: "
+                       "blacklisted", driven_m, view->x_m, view->y_m, planned_path_m);
+          progress.blacklist(Eigen::Vector2d(view->x_m, view->y_m));
+          path_at_last_view_m = progress.pathLengthM();
+        }
         scan_here = false;
         continue;
       }
@@ -743,6 +814,11 @@ private:
         if (++consecutive_aborts >= max_consecutive_aborts_)
           return end(ExplorationEnd::kNoReachableView, "navigation aborted " + std::to_string(consecutive_aborts) +
                                                            " goals in a row");
+        // From a pose the last local map did not confirm, aborts may come from the pose (a kidnap, a slip)
+        // rather than from the goals: a local map where the robot stands registers it again or finds it lost.
+        if (last_registration_rejected_)
+          if (const std::optional<ExplorationEnd> ended = stopOnTheWay(&localization_only, &error))
+            return end(*ended, *ended == ExplorationEnd::kFailed ? error : "");
         continue;
       }
       consecutive_aborts = 0;
@@ -756,6 +832,8 @@ private:
   double view_timeout_s_ = 120.0;
   double navigation_timeout_s_ = 300.0;
   static constexpr int kViewRetries = 2;
+  static constexpr double kStillS = 0.5;  // ROS time
+  static constexpr double kStillTimeoutS = 15.0;  // wall time
   static constexpr int kMaxGoalResends = 3;  // for goals a restarted move_base lost
   static constexpr double kLegStopClearanceM = 0.6;
   double server_timeout_s_ = 60.0;  // wall time
@@ -766,6 +844,7 @@ private:
   std::uint32_t localization_stops_ = 0;
   double blacklist_radius_m_ = 0.5;
   int max_consecutive_aborts_ = 5;
+  bool last_registration_rejected_ = false;  // the latest view's or stop's
 
   tf2_ros::Buffer tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;

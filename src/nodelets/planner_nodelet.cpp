@@ -288,6 +288,8 @@ private:
                                                         std::sin(start_->yaw_rad + (*target_polar_)(1)));
       target = target_;
     }
+    if (service_request.has_target)
+      target = Eigen::Vector2d(service_request.target.x, service_request.target.y);
     if (!grid || !robot)
     {
       response->success = false;

@@ -165,6 +165,7 @@ OccupancyMapperConfig loadOccupancyMapperConfig(const ros::NodeHandle& pnh)
   load(pnh, "ray_width_rad", &c.ray_width_rad);
   load(pnh, "max_ray_gap_rad", &c.max_ray_gap_rad);
   load(pnh, "join_gap_m", &c.join_gap_m);
+  load(pnh, "blind_range_m", &c.blind_range_m);
   load(pnh, "min_join_angle_rad", &c.min_join_angle_rad);
   load(pnh, "hit_probability", &c.hit_probability);
   load(pnh, "miss_probability", &c.miss_probability);
@@ -346,6 +347,7 @@ NextViewPlannerConfig loadNextViewPlannerConfig(const ros::NodeHandle& pnh)
   GridNavigatorConfig& n = c.navigation;
   load(pnh, "robot_radius_m", &n.robot_radius_m);
   load(pnh, "clearance_m", &n.clearance_m);
+  load(pnh, "view_clearance_m", &n.view_clearance_m);
   load(pnh, "max_shift_m", &n.max_shift_m);
   load(pnh, "shift_step_m", &n.shift_step_m);
 

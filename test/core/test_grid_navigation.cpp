@@ -6,6 +6,7 @@
 #include <limits>
 #include <queue>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -310,6 +311,80 @@ TEST(GridNavigator, PoseTooCloseToWallIsShifted)
   EXPECT_FALSE(buried.accepted);
   EXPECT_EQ(buried.rejection, "no valid position within 0.5 m");
   EXPECT_TRUE(std::isinf(buried.path_length_m));
+}
+
+/// Every cell whose centre lies within distance_m of the centre of the cell holding (x, y) is in the grid and
+/// known-empty, by brute force.
+bool knownEmptyAroundByDefinition(const PlanningGrid& g, double x_m, double y_m, double distance_m)
+{
+  const int cx = static_cast<int>(std::floor((x_m - g.origin_x_m) / g.resolution_m));
+  const int cy = static_cast<int>(std::floor((y_m - g.origin_y_m) / g.resolution_m));
+  const int reach = static_cast<int>(distance_m / g.resolution_m) + 1;
+  for (int iy = cy - reach; iy <= cy + reach; ++iy)
+    for (int ix = cx - reach; ix <= cx + reach; ++ix)
+      if (std::hypot(ix - cx, iy - cy) * g.resolution_m <= distance_m * (1.0 + 1e-9) && !g.empty(ix, iy))
+        return false;
+  return true;
+}
+
+TEST(GridNavigator, ViewClearanceKeepsViewsOffSurfaces)
+{
+  const PlanningGrid g = room(80, 60);  // the right wall's cell centres at x = 3.975 m
+  GridNavigatorConfig config = testConfig();
+  GridNavigator plain = navigatorOn(g, config);
+  config.view_clearance_m = 0.55;
+  GridNavigator keeping = navigatorOn(g, config);
+  ASSERT_TRUE(plain.setRobot(Eigen::Vector2d(1.0, 1.5)));
+  ASSERT_TRUE(keeping.setRobot(Eigen::Vector2d(1.0, 1.5)));
+
+  // 0.425 m from the wall: valid, so the plain check keeps it where it is.
+  const Pose2D near_wall = pose(3.55, 1.5, 0.0);
+  const Positioning unmoved = plain.checkPositioning(near_wall);
+  ASSERT_TRUE(unmoved.accepted);
+  EXPECT_EQ(unmoved.shift_m, 0.0);
+  EXPECT_TRUE(unmoved.preferred_clearance);  // no view clearance: trivially kept
+  // With the view clearance it steps straight back to the first ring in a cell whose centre lies beyond 0.55 m
+  // of the wall's: x = 3.35 m (cell centre 3.375; the one at 3.425 is exactly 0.55 m off).
+  const Positioning moved = keeping.checkPositioning(near_wall);
+  ASSERT_TRUE(moved.accepted) << moved.rejection;
+  EXPECT_TRUE(moved.preferred_clearance);
+  EXPECT_NEAR(moved.pose.x_m, 3.35, 1e-9);
+  EXPECT_NEAR(moved.pose.y_m, 1.5, 1e-9);
+  EXPECT_NEAR(moved.shift_m, 0.20, 1e-9);
+  EXPECT_TRUE(knownEmptyAroundByDefinition(g, moved.pose.x_m, moved.pose.y_m, 0.55));
+  EXPECT_FALSE(knownEmptyAroundByDefinition(g, 3.40, 1.5, 0.55));
+  EXPECT_NEAR(moved.path_length_m, 2.35, kRes);
+
+  // Unseen cells beyond x = 2 m on the floor of an open room: a position next to them is taken only when none
+  // with known-empty surroundings lies within max_shift_m.
+  PlanningGrid half_seen = room(80, 60);
+  fillCells(&half_seen, 40, 1, 79, 59, kUnseen);
+  GridNavigator edge = navigatorOn(half_seen, config);
+  ASSERT_TRUE(edge.setRobot(Eigen::Vector2d(0.5, 1.5)));
+  const Positioning backed = edge.checkPositioning(pose(1.6, 1.5, 0.0));  // 0.4 m from the unseen cells
+  ASSERT_TRUE(backed.accepted) << backed.rejection;
+  EXPECT_TRUE(backed.preferred_clearance);
+  EXPECT_TRUE(knownEmptyAroundByDefinition(half_seen, backed.pose.x_m, backed.pose.y_m, 0.55));
+  // Where no position within max_shift_m has only known-empty cells within 0.55 m, the first valid one is taken.
+  const auto expectFirstValidTaken = [&](const PlanningGrid& grid, const Eigen::Vector2d& robot, const Pose2D& at)
+  {
+    GridNavigator nav = navigatorOn(grid, config);
+    ASSERT_TRUE(nav.setRobot(robot));
+    const Positioning p = nav.checkPositioning(at);
+    ASSERT_TRUE(p.accepted) << p.rejection;
+    EXPECT_FALSE(p.preferred_clearance);
+    EXPECT_EQ(p.shift_m, 0.0);
+    EXPECT_FALSE(knownEmptyAroundByDefinition(grid, at.x_m, at.y_m, 0.55));
+  };
+  // A known-empty band 1 m across between unseen parts, no occupied cell.
+  PlanningGrid band = makeGrid(80, 60, kUnseen);
+  fillCells(&band, 0, 20, 80, 40, kEmpty);
+  expectFirstValidTaken(band, Eigen::Vector2d(0.5, 1.5), pose(2.0, 1.5, 0.0));
+  // A corridor 0.8 m across.
+  expectFirstValidTaken(room(120, 18), Eigen::Vector2d(0.5, 0.45), pose(4.0, 0.45, 0.0));
+
+  config.view_clearance_m = -0.1;
+  EXPECT_THROW(GridNavigator{ config }, std::invalid_argument);
 }
 
 TEST(GridNavigator, UnseenOrEnclosedPoseRejectedWithReason)
@@ -628,6 +703,21 @@ PlanningGrid clutteredRoom(int width, int height, double resolution_m, std::mt19
   return g;
 }
 
+/// The middle of the largest open part of the navigator's map: the centre of the cell farthest from any non-empty one.
+Eigen::Vector2d mostOpenCentre(const GridNavigator& nav)
+{
+  const PlanningGrid& g = nav.grid();
+  int rx = 0, ry = 0;
+  for (int iy = 0; iy < g.height; ++iy)
+    for (int ix = 0; ix < g.width; ++ix)
+      if (nav.distanceToNonEmptyM(ix, iy) > nav.distanceToNonEmptyM(rx, ry))
+      {
+        rx = ix;
+        ry = iy;
+      }
+  return Eigen::Vector2d(g.centreX(rx), g.centreY(ry));
+}
+
 /// Validity by its definition, over every cell of the disc.
 bool validByDefinition(const PlanningGrid& g, const GridNavigatorConfig& c, int ix, int iy)
 {
@@ -883,16 +973,7 @@ TEST(GridNavigator, ConcurrentPositioningAgrees)
   std::mt19937 rng(5);
   const PlanningGrid g = clutteredRoom(160, 140, kRes, &rng, 1000);
   GridNavigator nav = navigatorOn(g), alone = navigatorOn(g);
-  // The robot in the middle of the largest open part: the valid cell farthest from any non-empty one.
-  int rx = 0, ry = 0;
-  for (int iy = 0; iy < g.height; ++iy)
-    for (int ix = 0; ix < g.width; ++ix)
-      if (nav.distanceToNonEmptyM(ix, iy) > nav.distanceToNonEmptyM(rx, ry))
-      {
-        rx = ix;
-        ry = iy;
-      }
-  const Eigen::Vector2d robot(g.centreX(rx), g.centreY(ry));
+  const Eigen::Vector2d robot = mostOpenCentre(nav);
   ASSERT_TRUE(nav.setRobot(robot));
   ASSERT_TRUE(alone.setRobot(robot));
   std::vector<Pose2D> candidates;
@@ -920,6 +1001,61 @@ TEST(GridNavigator, ConcurrentPositioningAgrees)
     thread.join();
   for (int t = 0; t < 4; ++t)
     EXPECT_EQ(got[t], want) << "thread " << t;
+}
+
+// On cluttered rooms, with a narrow disc (5 cm cells, 9 cells) and a wide one (1 cm cells, 34 cells):
+// the preference says rightly whether a position has only known-empty cells within the view clearance, the accepted
+// candidates are those of the plain check, and a plain position with known-empty surroundings is what it gives.
+TEST(GridNavigator, ViewClearanceMatchesBruteForce)
+{
+  for (const double resolution_m : { kRes, 0.01 })
+  {
+    std::mt19937 rng(11);
+    const bool fine = resolution_m < kRes;
+    const PlanningGrid g = clutteredRoom(fine ? 240 : 120, fine ? 200 : 100, resolution_m, &rng, fine ? 3000 : 1500);
+    GridNavigatorConfig config = testConfig();
+    config.robot_radius_m = 4 * resolution_m;
+    config.clearance_m = resolution_m;
+    config.start_escape_radius_m = 5 * resolution_m;
+    config.max_shift_m = 10 * resolution_m;
+    config.shift_step_m = resolution_m;
+    GridNavigator plain = navigatorOn(g, config);
+    config.view_clearance_m = (fine ? 34 : 9) * resolution_m;
+    GridNavigator keeping = navigatorOn(g, config);
+    const Eigen::Vector2d robot = mostOpenCentre(plain);
+    ASSERT_TRUE(plain.setRobot(robot));
+    ASSERT_TRUE(keeping.setRobot(robot));
+    std::uniform_real_distribution<double> x(g.origin_x_m, g.origin_x_m + g.width * resolution_m);
+    std::uniform_real_distribution<double> y(g.origin_y_m, g.origin_y_m + g.height * resolution_m);
+    int kept = 0, fell_back = 0;
+    for (int k = 0; k < 300; ++k)
+    {
+      const Pose2D candidate = pose(x(rng), y(rng), 0.7 * k);
+      const Positioning a = plain.checkPositioning(candidate), b = keeping.checkPositioning(candidate);
+      const std::string where = "resolution " + std::to_string(resolution_m) + " candidate " + std::to_string(k);
+      ASSERT_EQ(a.accepted, b.accepted) << where;
+      if (!a.accepted)
+        continue;
+      EXPECT_TRUE(keeping.validAt(b.pose.x_m, b.pose.y_m)) << where;
+      const double d = config.view_clearance_m;
+      EXPECT_EQ(b.preferred_clearance, knownEmptyAroundByDefinition(g, b.pose.x_m, b.pose.y_m, d)) << where;
+      if (knownEmptyAroundByDefinition(g, a.pose.x_m, a.pose.y_m, d))
+      {
+        EXPECT_EQ(a.pose.x_m, b.pose.x_m) << where;
+        EXPECT_EQ(a.pose.y_m, b.pose.y_m) << where;
+      }
+      else if (b.preferred_clearance)
+        EXPECT_GE(b.shift_m, a.shift_m) << where;
+      else
+      {
+        EXPECT_EQ(a.pose.x_m, b.pose.x_m) << where;  // none keeps it: the first valid position
+        EXPECT_EQ(a.pose.y_m, b.pose.y_m) << where;
+      }
+      (b.preferred_clearance ? kept : fell_back) += 1;
+    }
+    EXPECT_GE(kept, 20) << "resolution " << resolution_m;
+    EXPECT_GT(fell_back, 2) << "resolution " << resolution_m;
+  }
 }
 
 // setRobot() reuses the memory of the last pose's paths unless a copy shares it: the lengths must be those of a fresh

@@ -156,6 +156,21 @@ TEST(NextViewPlanner, LocalizationOnlyKeepsLocalizationCandidates)
     }
 }
 
+TEST(NextViewPlanner, ALocalizationViewIsJudgedByItsPathNotByTheTarget)
+{
+  const PlanningGrid grid = roomWithDoor(false);
+  PlanRequest request;
+  request.localization_only = true;
+  request.target = Eigen::Vector2d(8.0, 3.0);
+  const ViewPlan plan = NextViewPlanner().plan(grid, Pose2D{ 1.5, 3.0, 0.0 }, request);
+  ASSERT_TRUE(plan.chosen.has_value());
+  for (const CandidateView& c : plan.candidates)
+    if (!c.rejected)
+    {
+      EXPECT_DOUBLE_EQ(c.target_distance_m, c.path_length_m);
+    }
+}
+
 TEST(NextViewPlanner, BlacklistedPlacesAreNotChosenAgain)
 {
   const PlanningGrid grid = roomWithDoor(false);

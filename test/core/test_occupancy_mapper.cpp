@@ -318,6 +318,62 @@ TEST(OccupancyMapper, SpuriousPointsBehindAWallClearNothingBehindIt)
   EXPECT_GT(free_in_front, 35);
 }
 
+TEST(OccupancyMapper, AMappedSurfaceInTheBlindRangeDropsItsDirections)
+{
+  // A wall mapped at x = 0.33 m (seen from 1.5 m back); then a frame from the origin, 0.3 m from it: its stripes
+  // on the wall, nearer than the triangulation measures, matched to wrong planes 1 m behind it, and true points
+  // on a far wall at x = -2 behind the sensor.
+  const auto frameAt = [](double x, const std::vector<Eigen::Vector2d>& points)
+  {
+    MapFrame frame;
+    frame.sensor_origin_map = Eigen::Vector3d(x, 0.0, 0.9);
+    for (const Eigen::Vector2d& p : points)
+      frame.points_map.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 1.0f);
+    return frame;
+  };
+  std::vector<Eigen::Vector2d> wall, ghosts, far_wall;
+  for (double y = -0.4; y <= 0.4; y += 0.02)
+  {
+    wall.emplace_back(0.33, y);
+    ghosts.emplace_back(1.33, 3.0 * y);
+    far_wall.emplace_back(-2.0, 3.0 * y);
+  }
+  std::vector<Eigen::Vector2d> seen = ghosts;
+  seen.insert(seen.end(), far_wall.begin(), far_wall.end());
+  for (const double blind_range_m : { 0.45, 0.0 })
+  {
+    OccupancyMapperConfig config;
+    config.blind_range_m = blind_range_m;
+    OccupancyMapper m(config);
+    m.insert({ frameAt(-1.5, wall) });
+    ASSERT_EQ(m.stateAt(0.33, 0.0), CellState::kOccupied);
+    m.insert({ frameAt(0.0, seen) });
+    int cleared_behind = 0, ghost_walls = 0;
+    for (double y = -0.3; y <= 0.3; y += 0.05)
+    {
+      cleared_behind += m.stateAt(0.8, y) == CellState::kEmpty;
+      ghost_walls += m.stateAt(1.33, 3.0 * y) == CellState::kOccupied;
+    }
+    if (blind_range_m > 0.0)
+    {
+      EXPECT_EQ(cleared_behind, 0);
+      EXPECT_EQ(ghost_walls, 0);
+      EXPECT_EQ(m.stateAt(0.33, 0.0), CellState::kOccupied);
+    }
+    else
+    {
+      EXPECT_GT(cleared_behind, 5) << "without the blind range the ghosts clear the wall's inside";
+      EXPECT_GT(ghost_walls, 5);
+    }
+    // The other directions are mapped either way.
+    EXPECT_EQ(m.stateAt(-1.0, 0.0), CellState::kEmpty);
+    EXPECT_EQ(m.stateAt(-2.0, 0.0), CellState::kOccupied);
+  }
+  OccupancyMapperConfig invalid;
+  invalid.blind_range_m = -0.1;
+  EXPECT_THROW(OccupancyMapper{ invalid }, std::invalid_argument);
+}
+
 std::string tempBase(const std::string& name)
 {
   return "/tmp/test_occupancy_mapper_" + std::to_string(::getpid()) + "_" + name;

@@ -97,7 +97,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
     }
   }
   GridNavigatorConfig& n = c.navigation;
-  for (double* v : { &n.robot_radius_m, &n.clearance_m, &n.max_shift_m, &n.shift_step_m })
+  for (double* v : { &n.robot_radius_m, &n.clearance_m, &n.max_shift_m, &n.shift_step_m, &n.view_clearance_m })
     *v = fuzzed(&in, *v);
   ViewPredictorConfig& p = c.prediction;
   for (double* v : { &p.max_range_m, &p.min_range_m, &p.fov_rad, &p.pan_half_range_rad })

@@ -13,7 +13,7 @@ import rospy
 import rostest
 import tf2_ros
 import yaml
-from geometry_msgs.msg import PoseStamped, TransformStamped
+from geometry_msgs.msg import Point, PoseStamped, TransformStamped
 from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import Float64, String
 from visualization_msgs.msg import MarkerArray
@@ -155,6 +155,24 @@ class PlannerCheck(unittest.TestCase):
         rospy.sleep(0.5)
         response = self.plan()
         self.assertTrue(response.success, response.message)
+
+    def test_3_the_requests_target_is_the_plans_target(self):
+        # The explore action's target comes with every request: D_k is then each view's straight-line distance to
+        # it; without one (this planner has no ~target) D_k is the path length from the robot.
+        self.assertTrue(self.plan_when_ready().success)
+        response = self.plan(has_target=True, target=Point(x=12.0, y=4.25))
+        self.assertTrue(response.success, response.message)
+        kept = [c for c in response.candidates.candidates if not c.rejected]
+        self.assertTrue(kept)
+        for c in kept:
+            self.assertAlmostEqual(c.target_distance_m, math.hypot(c.pose.x - 12.0, c.pose.y - 4.25), places=6)
+        kept = [c for c in self.plan().candidates.candidates if not c.rejected]
+        self.assertTrue(kept)
+        for c in kept:
+            self.assertAlmostEqual(c.target_distance_m, c.path_length_m, places=6)
+        response = self.plan(has_target=True, target=Point(x=float('nan'), y=0.0))
+        self.assertFalse(response.success)
+        self.assertIn('not finite', response.message)
 
 
 if __name__ == '__main__':

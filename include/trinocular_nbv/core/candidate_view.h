@@ -24,7 +24,7 @@ struct CandidateView
   Pose2D pose;  ///< robot position and sensor heading phi (yaw_rad) [m, rad, map frame]
   CandidateKind kind = CandidateKind::kMapExpansion;
   double gain_cells = 0.0;         ///< A_k: unseen and occlusion-boundary cells predicted visible [cells]
-  double target_distance_m = 0.0;  ///< D_k: distance to the target E [m]
+  double target_distance_m = 0.0;  ///< D_k: distance to the target E, else the path length (NextViewPlanner) [m]
   double path_length_m = 0.0;      ///< length of the path from the robot through known-empty space [m]
   double mu_expansion = 0.0;       ///< mu_G1, membership of the map-expansion goal, in [0, 1]
   double mu_target = 0.0;          ///< mu_G2, membership of the reach-the-target goal, in [0, 1]

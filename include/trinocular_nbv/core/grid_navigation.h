@@ -25,6 +25,11 @@ struct GridNavigatorConfig
   /// The footprint must lie on known-empty cells; false lets it overhang unseen cells (the centre cell must
   /// still be known-empty and the clearance from occupied cells still holds)
   bool unseen_is_obstacle = true;
+  /// Positioning (not path planning) prefers positions whose cells this far around (centre to centre) are all
+  /// known-empty, taking the first valid one only when there is none within max_shift_m; at most robot_radius_m +
+  /// clearance_m (the default, 0) turns the preference off. The planner keeps its views this far from surfaces,
+  /// known or possible (NextViewPlannerConfig::navigation) [m]
+  double view_clearance_m = 0.0;
   double max_shift_m = 0.5;    ///< positioning may move a candidate by at most this distance [m]
   double shift_step_m = 0.05;  ///< spacing of the rings, and of the positions along a ring, tried by positioning [m]
   /// When the start cell is not valid, a search may leave the start through the non-occupied cells whose
@@ -45,6 +50,8 @@ struct Positioning
   /// Length of the simplified path from the robot to pose; infinite when rejected [m]
   double path_length_m = std::numeric_limits<double>::infinity();
   std::string rejection;  ///< "no valid position within <max_shift_m> m" or "unreachable"; empty when accepted
+  /// Every cell within view_clearance_m of pose known-empty (true when the preference is off)
+  bool preferred_clearance = false;
 };
 
 /**
@@ -136,7 +143,8 @@ public:
    * else tries positions on rings of radius shift_step_m, 2 * shift_step_m, ... up to max_shift_m, each
    * ring sampled every shift_step_m of arc starting behind the candidate (heading + pi) and alternating
    * sides towards the front, and keeps the first valid, reachable one. Stepping back first keeps what
-   * the candidate looks at in view.
+   * the candidate looks at in view. With a view_clearance_m, the first position with only known-empty cells that
+   * far around wins, else the first valid one.
    * @param[in] candidate the candidate pose [m, rad, map frame]
    * @throws std::logic_error before setRobot() has succeeded on the current map
    */
@@ -216,6 +224,8 @@ private:
   const DistanceFields& distanceFields() const;
   /// No occupied cell centre within robot_radius_m + clearance_m of the centre of cell (ix, iy).
   bool clearOfOccupied(int ix, int iy) const;
+  /// Valid cell (ix, iy) has only known-empty cells within view_clearance_m (true when that is off).
+  bool preferredClear(int ix, int iy) const;
   StartZone makeStartZone(const Eigen::Vector2d& position_m) const;
   void makeSearchSpace(const Eigen::Vector2d& start_m, SearchSpace* space) const;
   /// A valid position for searches from this start: valid, or valid thanks to the start footprint.
@@ -241,6 +251,13 @@ private:
   PlanningGrid grid_;
   CellWindow flag_window_;      ///< bounding box of the known-empty cells: no cell outside it is valid
   std::vector<uint8_t> flags_;  ///< kValid / kClearOfOccupied over flag_window_
+  bool view_clearance_ = false;  ///< view_clearance_m exceeds robot_radius_m + clearance_m
+  /// The view clearance disc, as clearance_half_heights_ (of any width)
+  std::vector<int> view_clearance_half_heights_;
+  CellWindow column_window_;  ///< valid_box_ and the view clearance around it, inside the grid; empty when off
+  /// Per column of column_window_, the non-empty cells below each of its height + 1 row boundaries, modulo 2^16
+  /// (a run's count is a difference of two)
+  std::vector<uint16_t> non_empty_below_;
   CellWindow valid_box_;        ///< bounding box of the valid cells
   /// The disc of robot_radius_m + clearance_m: per |dx| = 0, 1, ... the largest |dy| within it [cells]; empty
   /// when it spans more than 32 cells (the distance fields decide then)

@@ -24,7 +24,16 @@ namespace trinocular_nbv
 struct NextViewPlannerConfig
 {
   CandidateGeneratorConfig generation;  ///< step 1
-  GridNavigatorConfig navigation;       ///< step 2
+  /// Step 2. Views prefer positions with only known-empty cells within 0.55 m (view_clearance_m): the sweep pans
+  /// the sensor (about 0.1 m off the pan axis) all round, and a surface nearer than the triangulation's nearest
+  /// depth (0.4 m) gives no points of its own but stripes matched to wrong planes. The mapper drops the directions
+  /// of mapped ones (OccupancyMapperConfig::blind_range_m); unseen ones it cannot know, so they count as much.
+  GridNavigatorConfig navigation = []
+  {
+    GridNavigatorConfig c;
+    c.view_clearance_m = 0.55;
+    return c;
+  }();
   ViewPredictorConfig prediction;       ///< step 3
   ViewDecisionConfig decision;          ///< step 4
   /// Exploration is complete when no positioned candidate would reveal more than this; 40 cells of 5 cm
@@ -83,8 +92,8 @@ struct ViewPlan
  *    cell at range, nearby headings are tried and the best kept.
  * 4. D_k. With a target E it is the straight-line distance from the candidate to E: E normally lies in
  *    unseen space, through which no path is known, and the paper's goal G2 is to get near E, not to
- *    travel little. Without a target (full exploration) it is the path length from the robot, so G2 then
- *    prefers views that are cheap to reach.
+ *    travel little. Without a target (full exploration), and in a localization-only plan, it is the path
+ *    length from the robot, so G2 then prefers views that are cheap to reach.
  * 5. Decide (ViewDecision): the fuzzy Bellman-Zadeh decision or a baseline.
  *
  * Thread-safe: plan() and evaluate() are const and their results depend on their arguments alone. The memory of

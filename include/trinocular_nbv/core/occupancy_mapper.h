@@ -41,6 +41,11 @@ struct OccupancyMapperConfig
   /// Joining also needs the segment to make at least this angle with the farther ray; smaller angles are
   /// depth discontinuities (an object edge in front of a wall), not one surface [rad]
   double min_join_angle_rad = 0.17;
+  /// Points of a frame in a direction in which the map already holds an occupied cell centre nearer than this to
+  /// the frame's sensor origin are dropped: the triangulation measures nothing nearer than its min_range_m
+  /// (0.4 m), and its stripes on such a surface, matched to wrong stripe planes, give points behind it that
+  /// would clear cells inside the obstacle. 0 keeps every point [m]
+  double blind_range_m = 0.45;
   double hit_probability = 0.7;    ///< occupancy probability fused per occupied observation of a cell
   double miss_probability = 0.3;   ///< occupancy probability fused per free observation of a cell
   double occupied_threshold = 0.65;  ///< an observed cell is occupied at or above this occupancy probability
@@ -173,6 +178,9 @@ public:
 
 private:
   void growToInclude(double x_min, double x_max, double y_min, double y_max);
+  /// Per azimuth bin of the occlusion horizon, 1 where an occupied cell lies within blind_range_m of origin (the
+  /// cell's whole width); empty when there is none.
+  std::vector<uint8_t> blindDirections(const Eigen::Vector2d& origin) const;
   bool inside(int ix, int iy) const;
 
   OccupancyMapperConfig config_;
