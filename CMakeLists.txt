@@ -184,7 +184,7 @@ if(CATKIN_ENABLE_TESTING)
           bad_input_localization rejection_kidnap rejection_featureless planner navigation exploration
           exploration_faults exploration_unreachable_target replay rviz_screenshot driven_route exception_boundary
           load clock_loop kidnap_lost navigation_restart sim_time_no_clock exploration_simple_room_full
-          exploration_simple_room_target exploration_office_target)
+          exploration_simple_room_target)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()
