@@ -586,6 +586,9 @@ bool GridNavigator::preferredClear(int ix, int iy) const
 {
   if (!view_clearance_)
     return true;
+  // Only valid cells can have the clearance (it is wider than the validity's); the counts cover only their box.
+  if (!validCell(ix, iy))
+    return false;
   // Per column of the disc, no non-empty cell in its run of rows; the outside of the grid counts as non-empty.
   const int k = static_cast<int>(view_clearance_half_heights_.size()) - 1;
   const CellWindow& cw = column_window_;
