@@ -170,8 +170,7 @@ struct PolarPoint
   bool hit;
 };
 
-/// blind: OcclusionHorizon bins whose points are dropped (empty: none).
-FrameRays buildRays(const MapFrame& frame, const OccupancyMapperConfig& config, const std::vector<uint8_t>& blind)
+FrameRays buildRays(const MapFrame& frame, const OccupancyMapperConfig& config)
 {
   FrameRays out;
   out.origin = frame.sensor_origin_map.head<2>();
@@ -187,8 +186,6 @@ FrameRays buildRays(const MapFrame& frame, const OccupancyMapperConfig& config, 
     if (range < 1e-6)
       continue;
     const double azimuth = std::atan2(d.y(), d.x());
-    if (!blind.empty() && blind[OcclusionHorizon::bin(azimuth)])
-      continue;
     points.push_back({azimuth, range, xy, p.z() >= config.min_obstacle_height_m});
   }
   std::sort(points.begin(), points.end(),
@@ -543,7 +540,7 @@ std::size_t OccupancyMapper::insert(const std::vector<MapFrame>& local_map)
     if (!frame.sensor_origin_map.allFinite() || std::abs(frame.sensor_origin_map.x()) > reach ||
         std::abs(frame.sensor_origin_map.y()) > reach)
       continue;
-    frames.push_back(buildRays(frame, config_, blindDirections(frame.sensor_origin_map.head<2>())));
+    frames.push_back(buildRays(frame, config_));
     extend(frames.back().origin);
     for (const Ray& ray : frames.back().rays)
     {
@@ -592,6 +589,30 @@ std::size_t OccupancyMapper::insert(const std::vector<MapFrame>& local_map)
   return frames.size();
 }
 
+std::size_t OccupancyMapper::dropBlindPoints(std::vector<MapFrame>* local_map) const
+{
+  std::size_t dropped = 0;
+  for (MapFrame& frame : *local_map)
+  {
+    if (!frame.sensor_origin_map.allFinite())
+      continue;
+    const Eigen::Vector2d origin = frame.sensor_origin_map.head<2>();
+    const std::vector<uint8_t> blind = blindDirections(origin);
+    if (blind.empty())
+      continue;
+    const auto is_blind = [&](const Eigen::Vector3f& p)
+    {
+      const Eigen::Vector2d d = p.head<2>().cast<double>() - origin;
+      return p.allFinite() && d.squaredNorm() > 0.0 && blind[OcclusionHorizon::bin(std::atan2(d.y(), d.x()))];
+    };
+    std::vector<Eigen::Vector3f>& points = frame.points_map;
+    const auto kept_end = std::remove_if(points.begin(), points.end(), is_blind);
+    dropped += static_cast<std::size_t>(points.end() - kept_end);
+    points.erase(kept_end, points.end());
+  }
+  return dropped;
+}
+
 std::vector<uint8_t> OccupancyMapper::blindDirections(const Eigen::Vector2d& origin) const
 {
   std::vector<uint8_t> blind;
@@ -621,7 +642,7 @@ std::vector<uint8_t> OccupancyMapper::blindDirections(const Eigen::Vector2d& ori
       const int bins = static_cast<int>(std::ceil(half_width / kBinRad));
       const int centre = OcclusionHorizon::bin(azimuth);
       for (int k = -bins; k <= bins; ++k)
-        blind[((centre + k) % OcclusionHorizon::kBins + OcclusionHorizon::kBins) % OcclusionHorizon::kBins] = 1;
+        blind[(centre + k + OcclusionHorizon::kBins) % OcclusionHorizon::kBins] = 1;
     }
   return blind;
 }

@@ -221,7 +221,11 @@ private:
       NODELET_WARN_THROTTLE(2.0, "local map at %.3f: dropped %zu NaN or infinite points, inserting the other %zu",
                             stamp.toSec(), non_finite, points);
 
-    const std::vector<MapFrame> frames_map = transformFrames(frames, toPose2D(report.pose.pose));
+    std::vector<MapFrame> frames_map = transformFrames(frames, toPose2D(report.pose.pose));
+    const std::size_t blind_points = occupancy_->dropBlindPoints(&frames_map);
+    if (blind_points > 0)
+      NODELET_DEBUG("local map at %.3f: dropped %zu points behind surfaces within blind_range_m", stamp.toSec(),
+                    blind_points);
     const std::size_t grid_frames = occupancy_->insert(frames_map);
     const InsertStats voxel_stats = voxels_->insert(frames_map);
     if (grid_frames < frames_map.size() || voxel_stats.frames_skipped > 0 || voxel_stats.skipped_far > 0)

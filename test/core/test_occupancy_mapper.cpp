@@ -347,7 +347,15 @@ TEST(OccupancyMapper, AMappedSurfaceInTheBlindRangeDropsItsDirections)
     OccupancyMapper m(config);
     m.insert({ frameAt(-1.5, wall) });
     ASSERT_EQ(m.stateAt(0.33, 0.0), CellState::kOccupied);
-    m.insert({ frameAt(0.0, seen) });
+    std::vector<MapFrame> local_map = { frameAt(0.0, seen) };
+    const std::size_t dropped = m.dropBlindPoints(&local_map);
+    // Only ghosts go: the far wall lies in directions with nothing near.
+    EXPECT_LE(dropped, ghosts.size());
+    if (blind_range_m > 0.0)
+      EXPECT_GT(dropped, ghosts.size() / 2);
+    else
+      EXPECT_EQ(dropped, 0u);
+    m.insert(local_map);
     int cleared_behind = 0, ghost_walls = 0;
     for (double y = -0.3; y <= 0.3; y += 0.05)
     {

@@ -115,7 +115,18 @@ public:
   OccupancyMapper& operator=(OccupancyMapper&& other) noexcept;
 
   /**
-   * @brief Inserts one registered local map (a sweep of frames), growing the grid as needed.
+   * @brief Drops the points of each frame that lie in a direction in which the map holds an occupied cell within
+   * blind_range_m of the frame's sensor origin (aliased stripes, see OccupancyMapperConfig::blind_range_m).
+   * Called before insert() and VoxelMapper::insert(), which take every point, so both maps judge one local map
+   * by the grid as it was before it.
+   * @param[in,out] local_map frames with origins and points in the map frame
+   * @return points dropped
+   */
+  std::size_t dropBlindPoints(std::vector<MapFrame>* local_map) const;
+
+  /**
+   * @brief Inserts one registered local map (a sweep of frames), growing the grid as needed. Its blind points
+   * go in like any other: drop them first (dropBlindPoints()).
    * @param[in] local_map frames with origins and points in the map frame
    * @return frames inserted; the others had a non-finite origin or one farther than
    * max_half_extent_m - max_range_m from the map origin
