@@ -96,8 +96,6 @@ private:
       return;
     }
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_, nh);
-    acquire_ = std::make_unique<AcquireClient>(nh, "acquire_view", true);
-    move_base_ = std::make_unique<MoveBaseClient>(nh, "move_base", true);
     plan_client_ = nh.serviceClient<PlanView>("planner/plan");
     state_pub_ = pnh.advertise<std_msgs::String>("state", 1, true);
     progress_pub_ = pnh.advertise<std_msgs::String>("progress", 10);
@@ -503,13 +501,28 @@ private:
     const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(server_timeout_s_);
     while (true)
     {
+      // The action clients are made here, not in onInit: an action client waits for a valid time, which under
+      // simulated time the simulator provides, and the manager may load it after this nodelet; an onInit
+      // blocked in that wait holds up the manager's loading, so the clock never comes.
+      if (!acquire_ && ros::Time::isValid())
+      {
+        acquire_ = std::make_unique<AcquireClient>(getNodeHandle(), "acquire_view", true);
+        move_base_ = std::make_unique<MoveBaseClient>(getNodeHandle(), "move_base", true);
+      }
       missing->clear();
       const auto note = [&](bool up, const char* name) {
         if (!up)
           *missing += std::string(missing->empty() ? "" : ", ") + name;
       };
-      note(acquire_->isServerConnected(), "acquire_view");
-      note(move_base_->isServerConnected(), "move_base");
+      if (acquire_)
+      {
+        note(acquire_->isServerConnected(), "acquire_view");
+        note(move_base_->isServerConnected(), "move_base");
+      }
+      else
+      {
+        note(false, "a valid time (no /clock yet)");
+      }
       note(plan_client_.exists(), "planner/plan");
       if (missing->empty())
         return Outcome::kSucceeded;

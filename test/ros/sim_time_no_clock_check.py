@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""use_sim_time with no /clock yet: every nodelet but the simulator is up while ROS time stands at 0.
+"""use_sim_time with no /clock yet: every nodelet but the simulator, the exploration executive among them, is up
+while ROS time stands at 0.
 1. for 8 s without a clock: the manager and its nodelets live, nothing is published on tf or on the outputs
    (no transform at time 0 that would poison a tf buffer), no error or fatal in the log;
 2. the simulator loaded (its clock starts): map -> odom comes within 2 s of the first clock, a view is taken,
@@ -73,7 +74,8 @@ class SimTimeNoClockCheck(unittest.TestCase):
     def test_the_pipeline_waits_for_the_clock_then_works(self):
         rospy.init_node('sim_time_no_clock_check')
         recorder = Recorder()
-        self.assertTrue(wait_for(lambda: manager_alive() is not None and len(manager_alive()) >= 6, 60.0),
+        # Six pipeline nodelets and the exploration executive.
+        self.assertTrue(wait_for(lambda: manager_alive() is not None and len(manager_alive()) >= 7, 60.0),
                         'the nodelets did not come up: %s' % manager_alive())
         time.sleep(NO_CLOCK_S)
         nodelets = manager_alive()
