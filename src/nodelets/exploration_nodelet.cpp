@@ -96,6 +96,14 @@ private:
       return;
     }
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_, nh);
+    // An action client waits for a valid time when it is made. Under simulated time the clock comes from the
+    // simulator, which the manager may load after this nodelet: made here, they would block that load for ever.
+    clients_timer_ = nh.createWallTimer(ros::WallDuration(0.1), [this](const ros::WallTimerEvent&) {
+      guard_->run("action clients", [this] {
+        if (clientsReady())
+          clients_timer_.stop();
+      });
+    });
     plan_client_ = nh.serviceClient<PlanView>("planner/plan");
     state_pub_ = pnh.advertise<std_msgs::String>("state", 1, true);
     progress_pub_ = pnh.advertise<std_msgs::String>("progress", 10);
@@ -494,6 +502,18 @@ private:
     return std::nullopt;
   }
 
+  /// Makes the action clients once ROS time is valid; true when they exist.
+  bool clientsReady()
+  {
+    std::lock_guard<std::mutex> lock(clients_mutex_);
+    if (!acquire_ && ros::Time::isValid())
+    {
+      acquire_ = std::make_unique<AcquireClient>(getNodeHandle(), "acquire_view", true);
+      move_base_ = std::make_unique<MoveBaseClient>(getNodeHandle(), "move_base", true);
+    }
+    return acquire_ != nullptr;
+  }
+
   /// Waits for acquire_view, move_base and planner/plan, warning every few seconds while one is missing (a
   /// real robot's move_base may come up after us). On a time-out `missing` names the absent ones.
   Outcome waitForServers(std::string* missing)
@@ -501,20 +521,12 @@ private:
     const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(server_timeout_s_);
     while (true)
     {
-      // The action clients are made here, not in onInit: an action client waits for a valid time, which under
-      // simulated time the simulator provides, and the manager may load it after this nodelet; an onInit
-      // blocked in that wait holds up the manager's loading, so the clock never comes.
-      if (!acquire_ && ros::Time::isValid())
-      {
-        acquire_ = std::make_unique<AcquireClient>(getNodeHandle(), "acquire_view", true);
-        move_base_ = std::make_unique<MoveBaseClient>(getNodeHandle(), "move_base", true);
-      }
       missing->clear();
       const auto note = [&](bool up, const char* name) {
         if (!up)
           *missing += std::string(missing->empty() ? "" : ", ") + name;
       };
-      if (acquire_)
+      if (clientsReady())
       {
         note(acquire_->isServerConnected(), "acquire_view");
         note(move_base_->isServerConnected(), "move_base");
@@ -868,6 +880,8 @@ private:
   std::unique_ptr<CallbackGuard> guard_;  // exceptions stop at the nodelet boundary
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   ros::WallTimer diagnostics_timer_;
+  ros::WallTimer clients_timer_;  // until clientsReady()
+  std::mutex clients_mutex_;      // guards the making of acquire_ and move_base_, which then never change
   ros::Subscriber map_sub_, report_sub_, initial_pose_sub_;
   ros::ServiceServer pause_srv_, resume_srv_;
   std::unique_ptr<Server> server_;
