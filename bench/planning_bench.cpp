@@ -2,11 +2,13 @@
 // the sensor data prediction (ALGORITHM.md section 4, step 3), preparing the grid once per decision, then A_k
 // for every candidate; and the whole decision on given candidates (NextViewPlanner::evaluate: positioning with
 // its validity and Dijkstra, prediction, D_k, the fuzzy decision), with the share of each; and positioning's
-// own parts: GridNavigator's preparation (setMap + setRobot) and the positioning checks of 1000 candidates.
+// own parts: GridNavigator's preparation (setMap + setRobot) and the positioning checks of 1000 candidates; and the
+// candidate generation that precedes them in NextViewPlanner::plan (ALGORITHM.md section 4, step 1).
 //
 //   planning_bench                          # all benchmarks, then a summary per stage with ratios to its first case
 //   planning_bench --benchmark_filter=Gain
 //   planning_bench --benchmark_filter='Navigation|Positioning'
+//   planning_bench --benchmark_filter=Generation
 //
 // The maps are rasterized directly as planning grids (0.05 m cells): a square of 5 m rooms (10, 40 or 100 m a side:
 // 200^2, 800^2, 2000^2 cells) with 0.1 m walls, a 1 m door at a random place in every inner wall and two boxes per
@@ -36,6 +38,7 @@
 #include <vector>
 
 #include "recording_reporter.h"
+#include "trinocular_nbv/core/candidate_generator.h"
 #include "trinocular_nbv/core/grid_navigation.h"
 #include "trinocular_nbv/core/next_view_planner.h"
 #include "trinocular_nbv/core/planning_grid.h"
@@ -277,6 +280,32 @@ void BM_Decision(benchmark::State& state)
       std::count_if(plan.candidates.begin(), plan.candidates.end(), [](const CandidateView& c) { return !c.rejected; }));
 }
 
+// Args: map_m, kind, part (0: the whole of generate(), 1: extractSegments, 2: extractLines). The robot stands at the
+// first candidate, as in BM_Decision.
+void BM_Generation(benchmark::State& state)
+{
+  const Scene& s = scene(static_cast<int>(state.range(0)), static_cast<MapKind>(state.range(1)), kCandidateCounts[2]);
+  const int part = static_cast<int>(state.range(2));
+  const CandidateGenerator generator;
+  for (auto _ : state)
+  {
+    if (part == 1)
+      benchmark::DoNotOptimize(generator.extractSegments(s.grid));
+    else if (part == 2)
+      benchmark::DoNotOptimize(generator.extractLines(s.grid));
+    else
+      benchmark::DoNotOptimize(generator.generate(s.grid, s.candidates.front()));
+  }
+  const CandidateSet set = generator.generate(s.grid, s.candidates.front());
+  state.counters["segments"] = static_cast<double>(set.segments.size());
+  state.counters["lines"] = static_cast<double>(set.lines.size());
+  double line_length_m = 0.0;
+  for (const LineFeature& line : set.lines)
+    line_length_m += line.length_m;
+  state.counters["line_length_m"] = line_length_m;
+  state.counters["candidates"] = static_cast<double>(set.candidates.size());
+}
+
 /// The navigator's defaults with view_clearance_m from a case's argument [cm]: 0 (off) or the planner's.
 GridNavigatorConfig navigatorConfig(int64_t view_clearance_cm)
 {
@@ -380,6 +409,18 @@ void gainCases(benchmark::internal::Benchmark* b)
   b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.3);
 }
 
+void generationCases(benchmark::internal::Benchmark* b)
+{
+  b->ArgNames({"map_m", "kind", "part"});
+  for (int part = 0; part < 3; ++part)
+  {
+    for (int size : kMapSizesM)
+      b->Args({size, kExplored, part});
+    b->Args({40, kFresh, part});
+  }
+  b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.3);
+}
+
 void prepareCases(benchmark::internal::Benchmark* b)
 {
   b->ArgNames({"map_m", "kind", "coarsening"});
@@ -394,6 +435,7 @@ BENCHMARK(BM_Gain)->Apply(gainCases);
 BENCHMARK(BM_Navigation)->Apply(navigationCases);
 BENCHMARK(BM_Positioning)->Apply(navigationCases);
 BENCHMARK(BM_Decision)->Apply(decisionCases);
+BENCHMARK(BM_Generation)->Apply(generationCases);
 
 /// The console output, then a summary of every stage.
 class SummaryReporter : public RecordingReporter
@@ -449,6 +491,16 @@ public:
                     cpuMs("BM_Decision", "map_m:" + std::to_string(size) + "/candidates:" + std::to_string(count)));
     }
     std::printf("\n");
+
+    printStage("Candidate generation (generate(), its boundary segments, its line features)", "BM_Generation",
+               {"segments", "lines", "candidates"}, true);
+    std::printf("\nGeneration [ms, CPU] by map size (explored): whole / segments / lines\n");
+    for (int size : kMapSizesM)
+    {
+      const auto part = [&](int p)
+      { return cpuMs("BM_Generation", "map_m:" + std::to_string(size) + "/kind:0/part:" + std::to_string(p)); };
+      std::printf("  %d m: %.2f / %.2f / %.2f\n", size, part(0), part(1), part(2));
+    }
 
     const double prepare = cpuMs("BM_Prepare", "map_m:40/kind:0/coarsening:1");
     const double gains = cpuMs("BM_Gain", "map_m:40/kind:0/candidates:1000/coarsening:1");

@@ -21,6 +21,8 @@ constexpr double kTwoPi = 2.0 * M_PI;
 constexpr double kMinSideStrength = 0.25;
 /// Keeps lengths that are equal on paper (a 40-cell run of 2.0 m against a 2.0 m limit) from tipping over.
 constexpr double kLengthEps = 1e-9;
+// Side of the blocks line extraction indexes the surface cells by [cells].
+constexpr int kBlockCells = 16;
 /// Hough votes of a retired peak: far below any threshold, and decrements cannot bring it back.
 constexpr int kRetired = std::numeric_limits<int>::min() / 2;
 
@@ -647,11 +649,56 @@ std::vector<LineFeature> CandidateGenerator::extractLines(const PlanningGrid& gr
   std::vector<LineFeature> lines;
   std::vector<std::size_t> inliers;
   std::vector<Eigen::Vector2d> subset;
+  // The points by blocks of kBlockCells x kBlockCells cells, each block's in index order: collect() reads only the
+  // blocks its band crosses. (Reading every point per queued bin made extraction quadratic in the map's size: 7 s
+  // on 2000^2 cells.)
+  const int block_columns = (w + kBlockCells - 1) / kBlockCells, block_rows = (h + kBlockCells - 1) / kBlockCells;
+  const auto blockOf = [&](const Cell& c) {
+    return static_cast<std::size_t>(c.second / kBlockCells) * block_columns + c.first / kBlockCells;
+  };
+  std::vector<std::size_t> block_start(static_cast<std::size_t>(block_columns) * block_rows + 1, 0);
+  for (const Cell& c : cells)
+    ++block_start[blockOf(c) + 1];
+  for (std::size_t b = 1; b < block_start.size(); ++b)
+    block_start[b] += block_start[b - 1];
+  std::vector<std::size_t> block_points(points.size());
+  {
+    std::vector<std::size_t> fill(block_start.begin(), block_start.end() - 1);
+    for (std::size_t i = 0; i < cells.size(); ++i)
+      block_points[fill[blockOf(cells[i])]++] = i;
+  }
+  // The unused points within distance of the line, in index order.
   const auto collect = [&](const Eigen::Vector2d& on_line, const Eigen::Vector2d& normal, double distance) {
     inliers.clear();
-    for (std::size_t i = 0; i < points.size(); ++i)
-      if (!used[i] && std::abs((points[i] - on_line).dot(normal)) <= distance)
-        inliers.push_back(i);
+    // Step along the axis the line runs along, a block at a time; across it, the band's extent over the block's
+    // width, widened by a cell so that rounding cannot lose a point the exact test keeps.
+    const bool along_x = std::abs(normal.y()) >= std::abs(normal.x());
+    const int steps = along_x ? block_columns : block_rows, across = along_x ? block_rows : block_columns;
+    const double n_along = along_x ? normal.x() : normal.y(), n_across = along_x ? normal.y() : normal.x();
+    const double o_along = along_x ? on_line.x() : on_line.y(), o_across = along_x ? on_line.y() : on_line.x();
+    const double half = distance / std::abs(n_across) + 1.0;
+    const auto mid = [&](double a) { return o_across - (a - o_along) * n_along / n_across; };
+    for (int a = 0; a < steps; ++a)
+    {
+      const double m0 = mid(a * kBlockCells), m1 = mid((a + 1) * kBlockCells);
+      const double lo = std::min(m0, m1) - half, hi = std::max(m0, m1) + half;
+      if (hi < 0.0 || lo >= across * kBlockCells)
+        continue;
+      const int c0 = std::max(0, static_cast<int>(lo) / kBlockCells);
+      const int c1 = std::min(across - 1, static_cast<int>(hi) / kBlockCells);
+      for (int c = c0; c <= c1; ++c)
+      {
+        const std::size_t b = along_x ? static_cast<std::size_t>(c) * block_columns + a
+                                      : static_cast<std::size_t>(a) * block_columns + c;
+        for (std::size_t k = block_start[b]; k < block_start[b + 1]; ++k)
+        {
+          const std::size_t i = block_points[k];
+          if (!used[i] && std::abs((points[i] - on_line).dot(normal)) <= distance)
+            inliers.push_back(i);
+        }
+      }
+    }
+    std::sort(inliers.begin(), inliers.end());
   };
   const auto fitInliers = [&](const std::vector<std::size_t>& index, Eigen::Vector2d* c, Eigen::Vector2d* d) {
     subset.clear();

@@ -423,6 +423,40 @@ TEST(CandidateGenerator, LinesAreTheFourWallsOfARectangularRoom)
   }
 }
 
+// Line extraction reads the surface cells by blocks along each line: a long wall crossing many of them, mostly along x
+// or mostly along y, on a grid that is not square, must come out whole.
+TEST(CandidateGenerator, ALongWallAcrossTheGridIsOneLine)
+{
+  for (const bool tall : {false, true})
+    for (double angle_deg : {3.0, 17.0, 44.0})
+    {
+      const int w = tall ? 160 : 640, h = tall ? 640 : 160;
+      const double angle = (tall ? 90.0 - angle_deg : angle_deg) * kDeg;
+      const Eigen::Vector2d dir(std::cos(angle), std::sin(angle));
+      // From near one corner, as long as the grid allows.
+      const Eigen::Vector2d from(0.05 * w * kRes, 0.05 * h * kRes);
+      const double length = std::min(0.9 * w * kRes / dir.x(), 0.9 * h * kRes / dir.y());
+      // The wall's cells: those whose centre lies within half a cell of the segment, all the others empty.
+      PlanningGrid g = makeGrid(w, h, kEmpty);
+      for (int iy = 0; iy < h; ++iy)
+        for (int ix = 0; ix < w; ++ix)
+        {
+          const Eigen::Vector2d p((ix + 0.5) * kRes, (iy + 0.5) * kRes);
+          const double t = (p - from).dot(dir);
+          if (t >= 0.0 && t <= length && std::abs((p - from).dot(Eigen::Vector2d(-dir.y(), dir.x()))) <= 0.5 * kRes)
+            g.values[g.index(ix, iy)] = kOccupied;
+        }
+      const std::vector<LineFeature> lines = CandidateGenerator().extractLines(g);
+      // A one-cell wall shows both faces: the cells of the wall lie on one line, the ends may add stubs.
+      const int i = findLine(lines, from + 0.5 * length * dir, dir, 2.0 * kRes);
+      ASSERT_GE(i, 0) << tall << " " << angle_deg;
+      EXPECT_NEAR(lines[i].length_m, length, 2.0 * kRes) << tall << " " << angle_deg;
+      for (std::size_t k = 0; k < lines.size(); ++k)
+        EXPECT_TRUE(static_cast<int>(k) == i || lines[k].length_m < 0.5 * length)
+            << tall << " " << angle_deg << ": a second line of " << lines[k].length_m << " m";
+    }
+}
+
 TEST(CandidateGenerator, CornerGivesLocalizationCandidatesThatSeeBothWalls)
 {
   const PlanningGrid g = room(100, 80, 10, 10, 90, 70);  // 4 m x 3 m
