@@ -35,6 +35,17 @@ row_tolerance_px: 0.5
 # Working range: depths outside are dropped [m]. Defaults 0.4 and 3.0.
 min_range_m: 0.4
 max_range_m: 3.0
+# Depths searched for pairs, at least the working range [m]. A surface outside the working range still
+# claims its peaks: its pairs make a wrong stripe's pair at a depth inside the range ambiguous, instead of
+# leaving that pair as the peak's only candidate. Searched within the working range only, a wall at 2.9 m gave
+# about 50 points up to 2.5 m in front of it, and a wall 0.3 m ahead gave 1000 of its 1261 points up to 1.7 m
+# behind it (rays through it clear free space inside obstacles). Searching to 20 m costs next to no true points
+# (none at 1 m, 5 % at 0.45 m). Searching from 0.25 m removes the near ones too, but makes 10-25 % of the points of
+# surfaces at 0.7-2.1 m ambiguous (a wrong near stripe family passes the tests), so it is off by default: lower
+# match_min_range_m for a robot that works close to walls. match_min_range_m in (0, min_range_m],
+# match_max_range_m at least max_range_m. Defaults 0.4 and 20.0.
+match_min_range_m: 0.4
+match_max_range_m: 20.0
 # Stripe continuity: a passing pair is kept only when a passing pair of another left peak, at most this
 # many rectified rows above or below, has the same stripe at a similar column and depth; coincidental
 # wrong matches are isolated, true ones continue the stripe curve [rows]. 0 turns the check off. Default 2.

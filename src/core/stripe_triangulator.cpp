@@ -251,6 +251,12 @@ StripeTriangulator::StripeTriangulator(const StereoCalibration& stereo, const Pr
     throw std::invalid_argument("StripeTriangulator: impossible config (need stripe_tolerance_px > 0, "
                                 "row_tolerance_px >= 0, 0 < min_range_m < max_range_m, all finite)");
   }
+  if (!(config_.match_min_range_m > 0.0 && config_.match_min_range_m <= config_.min_range_m) ||
+      !(config_.match_max_range_m >= config_.max_range_m && std::isfinite(config_.match_max_range_m)))
+  {
+    throw std::invalid_argument("StripeTriangulator: impossible matching range (need 0 < match_min_range_m <= "
+                                "min_range_m and max_range_m <= match_max_range_m, finite)");
+  }
   if (config_.continuity_rows < 0 || !(config_.continuity_column_px > 0.0) ||
       !std::isfinite(config_.continuity_column_px) || !(config_.continuity_depth_fraction > 0.0) ||
       !std::isfinite(config_.continuity_depth_fraction) || !(config_.neighbour_depth_fraction >= 0.0) ||
@@ -288,8 +294,8 @@ void StripeTriangulator::triangulate(const std::vector<StripePeak>& left_peaks,
   const double ty_left = stereo_.P_left(1, 3);
   const double cx_right = stereo_.P_right(0, 2);
   const double f_baseline = tx_left - stereo_.P_right(0, 3);
-  const double min_disparity = f_baseline / config_.max_range_m;
-  const double max_disparity = f_baseline / config_.min_range_m;
+  const double min_disparity = f_baseline / config_.match_max_range_m;
+  const double max_disparity = f_baseline / config_.match_min_range_m;
 
   // Right peaks indexed by integer rectified row, each row sorted by column. Rows far outside the image
   // cannot match (and would make the index huge).
@@ -370,7 +376,7 @@ void StripeTriangulator::triangulate(const std::vector<StripePeak>& left_peaks,
         const Eigen::Vector3d p3 = P3.leftCols<3>() * point + P3.col(3);
         bool pass = false;
         std::size_t k = 0;
-        if (z >= config_.min_range_m && z <= config_.max_range_m && p3.z() > 0.0)
+        if (z >= config_.match_min_range_m && z <= config_.match_max_range_m && p3.z() > 0.0)
         {
           const double u3 = p3.x() / p3.z();
           const double v3 = p3.y() / p3.z();
@@ -453,6 +459,11 @@ void StripeTriangulator::triangulate(const std::vector<StripePeak>& left_peaks,
       continue;
     }
     const Candidate& match = candidates[static_cast<std::size_t>(m)];
+    if (match.point_m.z() < config_.min_range_m || match.point_m.z() > config_.max_range_m)
+    {
+      ++counts.out_of_range;
+      continue;
+    }
     TriangulatedPoint out;
     out.point_m = match.point_m.cast<float>();
     out.stripe = match.stripe;

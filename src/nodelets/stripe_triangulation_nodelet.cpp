@@ -307,6 +307,7 @@ private:
     status.add("ambiguous peaks", last_stats_.ambiguous_peaks);
     status.add("isolated peaks", last_stats_.isolated_peaks);
     status.add("off-surface matches", last_stats_.off_surface);
+    status.add("matches out of range", last_stats_.out_of_range);
     status.add("left images received", left_images_);
     status.add("synchronized pairs", synchronized_pairs);
     status.add("left images without a complete set", left_images_ - std::min(left_images_, synchronized_pairs));

@@ -16,7 +16,10 @@
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
+#include "trinocular_nbv/core/stripe_detector.h"
 #include "trinocular_nbv/core/stripe_triangulator.h"
+#include "trinocular_nbv/core/trinocular_simulator.h"
+#include "trinocular_nbv/core/world.h"
 
 namespace trinocular_nbv
 {
@@ -845,6 +848,69 @@ TEST(StripeTriangulator, HonoursRangeAndRowTolerance)
   EXPECT_TRUE(points.empty());
   triangulator.triangulate({peakAt(t.u_left, t.row + 0.3)}, {peakAt(t.u_right, t.row - 0.15)}, &points, nullptr);
   EXPECT_EQ(points.size(), 1u) << "rows on both sides of an integer boundary";
+}
+
+// The whole chain on a rendered wall whose face, at x = 2, is nearer than the working range or beyond it. Searched
+// within the working range only, a wrong stripe's pair at a depth inside it was a peak's only candidate: at 0.3 m,
+// 1000 of 1261 points lay up to 1.7 m behind the wall (rays through it clear the map), at 2.9 m about 50 points
+// stood in front of it.
+TEST(StripeTriangulator, SurfacesOutsideTheWorkingRangeLeaveNoWrongPoints)
+{
+  const auto world = std::make_shared<const World>(parseWorld(R"(format: 1
+name: wall
+wall_height: 2.0
+walls:
+  - points: [[2.05, -5.0], [2.05, 5.0]]
+    thickness: 0.1
+start: [0.0, 0.0, 0.0]
+)"));
+  TrinocularSimulator sim(world, TrinocularSensorConfig(), HeadKinematics::defaults(), 1);
+  const StripeDetector detector;
+  // Points farther from the face than 5 cm and 2 % of their distance are wrong.
+  const auto wrongPoints = [&](const StripeTriangulatorConfig& config, double camera_to_face_m, int* kept) {
+    const Pose2D base{2.0 - camera_to_face_m - 0.11, 0.0, 0.0};  // the cameras sit about 0.11 m ahead of the base
+    const double tilt_rad = 0.35;
+    cv::Mat left, right;
+    sim.render(base, 0.0, tilt_rad, &left, &right);
+    std::vector<TriangulatedPoint> points;
+    StripeTriangulator(sim.stereoCalibration(), sim.projectorCalibration(), config)
+        .triangulate(detector.detect(left), detector.detect(right), &points, nullptr);
+    const Eigen::Isometry3d T_world_left = sim.T_world_left(base, 0.0, tilt_rad);
+    int wrong = 0;
+    *kept = 0;
+    for (const TriangulatedPoint& p : points)
+    {
+      const Eigen::Vector3d w = T_world_left * p.point_m.cast<double>();
+      if (w.z() < 0.05)
+        continue;  // the floor
+      ++*kept;
+      wrong += std::abs(w.x() - 2.0) > 0.05 + 0.02 * w.x();
+    }
+    return wrong;
+  };
+  StripeTriangulatorConfig working_range_only;
+  working_range_only.match_min_range_m = working_range_only.min_range_m;
+  working_range_only.match_max_range_m = working_range_only.max_range_m;
+  StripeTriangulatorConfig from_near;
+  from_near.match_min_range_m = 0.25;
+  int kept = 0, kept_before = 0;
+
+  // Beyond the range: the default search, to 20 m.
+  EXPECT_LE(wrongPoints(StripeTriangulatorConfig(), 2.9, &kept), 2);
+  EXPECT_GT(wrongPoints(working_range_only, 2.9, &kept_before), 40) << "the case is moot";
+  // Nearer: searched from 0.25 m.
+  for (const double distance_m : {0.3, 0.35})
+  {
+    EXPECT_EQ(wrongPoints(from_near, distance_m, &kept), 0) << distance_m << " m";
+    EXPECT_GT(wrongPoints(working_range_only, distance_m, &kept_before), 400) << distance_m << " m: the case is moot";
+  }
+  // On a wall inside the range, the search beyond it costs next to no points; the one from 0.25 m makes about
+  // a tenth of them ambiguous.
+  EXPECT_EQ(wrongPoints(StripeTriangulatorConfig(), 1.0, &kept), 0);
+  wrongPoints(working_range_only, 1.0, &kept_before);
+  EXPECT_GE(kept, 0.97 * kept_before);
+  wrongPoints(from_near, 1.0, &kept);
+  EXPECT_GT(kept, 0.8 * kept_before);
 }
 
 }  // namespace
