@@ -43,9 +43,11 @@ max_range_m: 3.0
 # (none at 1 m, 5 % at 0.45 m). Searching from 0.25 m removes the near ones too, but makes 10-25 % of the points of
 # surfaces at 0.7-2.1 m ambiguous (a wrong near stripe family passes the tests), so it is off by default: lower
 # match_min_range_m for a robot that works close to walls. match_min_range_m in (0, min_range_m],
-# match_max_range_m at least max_range_m. Defaults 0.4 and 20.0.
-match_min_range_m: 0.4
-match_max_range_m: 20.0
+# match_max_range_m at least max_range_m. Unset (as here), they are min_range_m and the larger of 20.0 and
+# max_range_m.
+# For a robot working close to walls, for example:
+# match_min_range_m: 0.25
+# match_max_range_m: 20.0
 # Stripe continuity: a passing pair is kept only when a passing pair of another left peak, at most this
 # many rectified rows above or below, has the same stripe at a similar column and depth; coincidental
 # wrong matches are isolated, true ones continue the stripe curve [rows]. 0 turns the check off. Default 2.

@@ -97,6 +97,9 @@ StripeTriangulatorConfig loadStripeTriangulatorConfig(const ros::NodeHandle& pnh
   load(pnh, "row_tolerance_px", &c.row_tolerance_px);
   load(pnh, "min_range_m", &c.min_range_m);
   load(pnh, "max_range_m", &c.max_range_m);
+  // Unset, the search covers at least the working range, however that was set.
+  c.match_min_range_m = c.min_range_m;
+  c.match_max_range_m = std::max(c.match_max_range_m, c.max_range_m);
   load(pnh, "match_min_range_m", &c.match_min_range_m);
   load(pnh, "match_max_range_m", &c.match_max_range_m);
   load(pnh, "continuity_rows", &c.continuity_rows);
