@@ -684,8 +684,9 @@ std::vector<LineFeature> CandidateGenerator::extractLines(const PlanningGrid& gr
       const double lo = std::min(m0, m1) - half, hi = std::max(m0, m1) + half;
       if (hi < 0.0 || lo >= across * kBlockCells)
         continue;
-      const int c0 = std::max(0, static_cast<int>(lo) / kBlockCells);
-      const int c1 = std::min(across - 1, static_cast<int>(hi) / kBlockCells);
+      // Clamped before the conversion: a huge inlier distance would overflow an int.
+      const int c0 = static_cast<int>(std::max(lo, 0.0)) / kBlockCells;
+      const int c1 = std::min(across - 1, static_cast<int>(std::min(hi, across * kBlockCells - 1.0)) / kBlockCells);
       for (int c = c0; c <= c1; ++c)
       {
         const std::size_t b = along_x ? static_cast<std::size_t>(c) * block_columns + a

@@ -251,11 +251,15 @@ StripeTriangulator::StripeTriangulator(const StereoCalibration& stereo, const Pr
     throw std::invalid_argument("StripeTriangulator: impossible config (need stripe_tolerance_px > 0, "
                                 "row_tolerance_px >= 0, 0 < min_range_m < max_range_m, all finite)");
   }
+  if (config_.match_min_range_m == 0.0)
+    config_.match_min_range_m = config_.min_range_m;
+  if (config_.match_max_range_m == 0.0)
+    config_.match_max_range_m = std::max(kDefaultMatchMaxRangeM, config_.max_range_m);
   if (!(config_.match_min_range_m > 0.0 && config_.match_min_range_m <= config_.min_range_m) ||
       !(config_.match_max_range_m >= config_.max_range_m && std::isfinite(config_.match_max_range_m)))
   {
     throw std::invalid_argument("StripeTriangulator: impossible matching range (need 0 < match_min_range_m <= "
-                                "min_range_m and max_range_m <= match_max_range_m, finite)");
+                                "min_range_m and max_range_m <= match_max_range_m, finite, or 0 for the defaults)");
   }
   if (config_.continuity_rows < 0 || !(config_.continuity_column_px > 0.0) ||
       !std::isfinite(config_.continuity_column_px) || !(config_.continuity_depth_fraction > 0.0) ||

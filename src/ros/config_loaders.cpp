@@ -97,9 +97,6 @@ StripeTriangulatorConfig loadStripeTriangulatorConfig(const ros::NodeHandle& pnh
   load(pnh, "row_tolerance_px", &c.row_tolerance_px);
   load(pnh, "min_range_m", &c.min_range_m);
   load(pnh, "max_range_m", &c.max_range_m);
-  // Unset, the search covers at least the working range, however that was set.
-  c.match_min_range_m = c.min_range_m;
-  c.match_max_range_m = std::max(c.match_max_range_m, c.max_range_m);
   load(pnh, "match_min_range_m", &c.match_min_range_m);
   load(pnh, "match_max_range_m", &c.match_max_range_m);
   load(pnh, "continuity_rows", &c.continuity_rows);
@@ -110,10 +107,10 @@ StripeTriangulatorConfig loadStripeTriangulatorConfig(const ros::NodeHandle& pnh
   requirePositive(c.row_tolerance_px, "row_tolerance_px");
   requirePositive(c.min_range_m, "min_range_m");
   require(std::isfinite(c.max_range_m) && c.max_range_m > c.min_range_m, "max_range_m", "must exceed min_range_m");
-  require(c.match_min_range_m > 0.0 && c.match_min_range_m <= c.min_range_m, "match_min_range_m",
-          "must be in (0, min_range_m]");
-  require(std::isfinite(c.match_max_range_m) && c.match_max_range_m >= c.max_range_m, "match_max_range_m",
-          "must be finite and at least max_range_m");
+  require(c.match_min_range_m == 0.0 || (c.match_min_range_m > 0.0 && c.match_min_range_m <= c.min_range_m),
+          "match_min_range_m", "must be in (0, min_range_m], or 0 for min_range_m");
+  require(c.match_max_range_m == 0.0 || (std::isfinite(c.match_max_range_m) && c.match_max_range_m >= c.max_range_m),
+          "match_max_range_m", "must be finite and at least max_range_m, or 0 for the default");
   require(c.continuity_rows >= 0, "continuity_rows", "must be zero (check off) or positive");
   requirePositive(c.continuity_column_px, "continuity_column_px");
   requirePositive(c.continuity_depth_fraction, "continuity_depth_fraction");

@@ -424,13 +424,13 @@ TEST(CandidateGenerator, LinesAreTheFourWallsOfARectangularRoom)
 }
 
 // Line extraction reads the surface cells by blocks along each line: a long wall crossing many of them, mostly along x
-// or mostly along y, on a grid that is not square, must come out whole.
+// or mostly along y, on a grid that is not square and ends in partial blocks, must come out whole.
 TEST(CandidateGenerator, ALongWallAcrossTheGridIsOneLine)
 {
   for (const bool tall : {false, true})
     for (double angle_deg : {3.0, 17.0, 44.0})
     {
-      const int w = tall ? 160 : 640, h = tall ? 640 : 160;
+      const int w = tall ? 170 : 650, h = tall ? 650 : 170;
       const double angle = (tall ? 90.0 - angle_deg : angle_deg) * kDeg;
       const Eigen::Vector2d dir(std::cos(angle), std::sin(angle));
       // From near one corner, as long as the grid allows.

@@ -854,7 +854,7 @@ TEST(StripeTriangulator, HonoursRangeAndRowTolerance)
 // within the working range only, a wrong stripe's pair at a depth inside it was a peak's only candidate: at 0.3 m,
 // 1000 of 1261 points lay up to 1.7 m behind the wall (rays through it clear the map), at 2.9 m about 50 points
 // stood in front of it.
-TEST(StripeTriangulator, SurfacesOutsideTheWorkingRangeLeaveNoWrongPoints)
+TEST(StripeTriangulator, SearchingBeyondTheWorkingRangeLeavesNoWrongPoints)
 {
   const auto world = std::make_shared<const World>(parseWorld(R"(format: 1
 name: wall
@@ -895,13 +895,15 @@ start: [0.0, 0.0, 0.0]
   from_near.match_min_range_m = 0.25;
   int kept = 0, kept_before = 0;
 
-  // Beyond the range: the default search, to 20 m.
+  // Beyond the range: the default search, to 20 m (an isolated coincidence or two remain).
   EXPECT_LE(wrongPoints(StripeTriangulatorConfig(), 2.9, &kept), 2);
+  EXPECT_GT(kept, 2000);
   EXPECT_GT(wrongPoints(working_range_only, 2.9, &kept_before), 40) << "the case is moot";
-  // Nearer: searched from 0.25 m.
+  // Nearer: searched from 0.25 m (not the default).
   for (const double distance_m : {0.3, 0.35})
   {
     EXPECT_EQ(wrongPoints(from_near, distance_m, &kept), 0) << distance_m << " m";
+    EXPECT_GT(kept, 100) << distance_m << " m";
     EXPECT_GT(wrongPoints(working_range_only, distance_m, &kept_before), 400) << distance_m << " m: the case is moot";
   }
   // On a wall inside the range, the search beyond it costs next to no points; the one from 0.25 m makes about
@@ -911,6 +913,28 @@ start: [0.0, 0.0, 0.0]
   EXPECT_GE(kept, 0.97 * kept_before);
   wrongPoints(from_near, 1.0, &kept);
   EXPECT_GT(kept, 0.8 * kept_before);
+
+  // A search narrower than the working range is refused.
+  const auto refused = [&](const StripeTriangulatorConfig& config) {
+    try
+    {
+      StripeTriangulator(sim.stereoCalibration(), sim.projectorCalibration(), config);
+    }
+    catch (const std::invalid_argument&)
+    {
+      return true;
+    }
+    return false;
+  };
+  StripeTriangulatorConfig narrow;
+  narrow.match_min_range_m = narrow.min_range_m + 0.1;
+  EXPECT_TRUE(refused(narrow));
+  narrow = StripeTriangulatorConfig();
+  narrow.match_max_range_m = narrow.max_range_m - 0.1;
+  EXPECT_TRUE(refused(narrow));
+  narrow.match_max_range_m = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(refused(narrow));
+  EXPECT_FALSE(refused(from_near));
 }
 
 }  // namespace

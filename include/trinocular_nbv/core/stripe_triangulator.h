@@ -29,10 +29,13 @@ struct TriangulationStats
   int ambiguous_peaks = 0;   ///< left peaks with several (supported) passing pairs, or sharing their right peak
   int isolated_peaks = 0;    ///< left peaks with passing pairs, none supported by stripe continuity
   int off_surface = 0;       ///< matches dropped by the surface check
-  int out_of_range = 0;      ///< matches outside [min_range_m, max_range_m], dropped
+  int out_of_range = 0;      ///< matches on the surface but outside [min_range_m, max_range_m], dropped
   int points = 0;            ///< points produced
   int stripes_found = 0;     ///< distinct stripe indices among the points
 };
+
+/// Farthest depth searched for pairs when StripeTriangulatorConfig::match_max_range_m is 0 (and max_range_m nearer) [m].
+constexpr double kDefaultMatchMaxRangeM = 20.0;
 
 /// @brief Matching tolerances; see config/stripe_triangulation.yaml for each key.
 struct StripeTriangulatorConfig
@@ -41,12 +44,13 @@ struct StripeTriangulatorConfig
   double row_tolerance_px = 0.5;     ///< largest row difference of undistorted peaks of a pair [px]
   double min_range_m = 0.4;          ///< nearest depth kept [m]
   double max_range_m = 3.0;          ///< farthest depth kept [m]
-  /// Depths searched for pairs, at least the kept range: a surface nearer than min_range_m or beyond max_range_m
-  /// still claims its peaks, so that a wrong stripe's pair inside the kept range makes them ambiguous instead of
-  /// being their only candidate. Beyond, the search costs next to no true points; nearer, it makes many ambiguous
-  /// (config/stripe_triangulation.yaml), so it stops at min_range_m by default [m]
-  double match_min_range_m = 0.4;
-  double match_max_range_m = 20.0;
+  // Depths searched for pairs, at least the kept range: a surface nearer than min_range_m or beyond max_range_m
+  // still claims its peaks, so that a wrong stripe's pair inside the kept range makes them ambiguous instead of
+  // being their only candidate. Beyond, the search costs next to no true points; nearer, it makes many ambiguous
+  // (config/stripe_triangulation.yaml), so by default it starts at min_range_m.
+  double match_min_range_m = 0.0;  ///< nearest depth searched, in (0, min_range_m]; 0: min_range_m [m]
+  /// Farthest depth searched, at least max_range_m; 0: the larger of kDefaultMatchMaxRangeM and max_range_m [m]
+  double match_max_range_m = 0.0;
   /// Stripe continuity looks for support this many rectified rows above and below [rows]; 0 turns the
   /// check off.
   int continuity_rows = 2;
@@ -63,8 +67,8 @@ struct StripeTriangulatorConfig
  *
  * For each left peak p1, every right peak p2 on its epipolar line (the same rectified row) within the
  * disparity range of [match_min_range_m, match_max_range_m] is a candidate; the matches outside
- * [min_range_m, max_range_m] are dropped only after matching. The projector is the third camera: the epipolar lines l3 of p1 and
- * m3 of p2 meet at p3, the projection of the point triangulated from (p1, p2), and the pair passes when
+ * [min_range_m, max_range_m] are dropped only after matching. The projector is the third camera: the
+ * epipolar lines l3 of p1 and m3 of p2 meet at p3, the projection of the point triangulated from (p1, p2), and the pair passes when
  * p3 lies on a stripe of the pattern. Computing p3 by reprojection stays exact when the three centres
  * are collinear, where l3 and m3 coincide.
  *
