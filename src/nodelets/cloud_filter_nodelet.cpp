@@ -98,9 +98,10 @@ class CloudFilterNodelet : public nodelet::Nodelet
   void cloudCallback(const Cloud::ConstPtr& msg)
   {
     std::string error;
+    bool missing_tf = false;
     try
     {
-      error = process(*msg);
+      error = process(*msg, &missing_tf);
     }
     catch (const std::exception& e)
     {
@@ -108,13 +109,19 @@ class CloudFilterNodelet : public nodelet::Nodelet
     }
     if (!error.empty())
     {
-      NODELET_ERROR_THROTTLE(2.0, "dropped cloud at %.3f: %s", msg->header.stamp.toSec(), error.c_str());
+      // Before the first transform, a missing one is the start-up order (the camera frames appear with the first
+      // joint_states), not a fault.
+      if (missing_tf && !transform_seen_)
+        NODELET_WARN_THROTTLE(2.0, "dropped cloud at %.3f, waiting for the first transform: %s",
+                              msg->header.stamp.toSec(), error.c_str());
+      else
+        NODELET_ERROR_THROTTLE(2.0, "dropped cloud at %.3f: %s", msg->header.stamp.toSec(), error.c_str());
       health_.drop(error);
     }
   }
 
-  // Returns an empty string after publishing, else why the cloud was dropped.
-  std::string process(const Cloud& msg)
+  // Returns an empty string after publishing, else why the cloud was dropped; *missing_tf tells a missing transform.
+  std::string process(const Cloud& msg, bool* missing_tf)
   {
     const auto start = std::chrono::steady_clock::now();
     const std::string invalid = validateCloud(msg, max_points_);
@@ -134,8 +141,10 @@ class CloudFilterNodelet : public nodelet::Nodelet
     }
     catch (const tf2::TransformException& e)
     {
+      *missing_tf = true;
       return "missing tf: from '" + msg.header.frame_id + "' to '" + target_frame_ + "': " + e.what();
     }
+    transform_seen_ = true;
 
     pcl::PointCloud<StripePointXYZ> source, filtered;
     fromMsg(msg, &source);
@@ -187,6 +196,7 @@ class CloudFilterNodelet : public nodelet::Nodelet
   CloudFilterStats last_stats_;
   double last_time_ms_ = 0.0;
   InputHealth health_;
+  bool transform_seen_ = false;  // a cloud's transform was found once
 
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
