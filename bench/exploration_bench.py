@@ -5,7 +5,11 @@ and a summary per world and strategy: coverage, path length and views to 95 % co
 decision time) and OUTPUT/coverage_<world>.png (coverage against path length, one curve per run).
 
   source build/devel/setup.bash
-  bench/exploration_bench.py [--worlds office simple_room] [--seeds 1 2 3] [--output DIR]"""
+  bench/exploration_bench.py [--worlds office simple_room] [--seeds 1 2 3] [--output DIR]
+
+A full set takes hours: --resume takes a run's report from an earlier invocation into the same OUTPUT instead of
+running it again (so separate invocations, e.g. one per world, can be merged), --report-only runs nothing and
+writes the tables and plots from the reports found."""
 import argparse
 import glob
 import json
@@ -51,7 +55,13 @@ def main():
     parser.add_argument('--max_views', type=int, default=120)
     parser.add_argument('--timeout_s', type=float, default=3600.0)
     parser.add_argument('--output', default=os.path.join(HERE, '..', 'build', 'exploration_bench'))
+    parser.add_argument('--resume', action='store_true',
+                        help='take the report of a run already in OUTPUT (same world, strategy, seed) instead of '
+                             'running it; a report left by an older build is taken as it is')
+    parser.add_argument('--report-only', action='store_true',
+                        help='run nothing: the tables and plots from the reports in OUTPUT, missing runs left out')
     options = parser.parse_args()
+    options.output = os.path.abspath(options.output)
 
     rows = []  # (world, strategy, seed, report)
     for world in options.worlds:
@@ -62,6 +72,14 @@ def main():
                 name = '%s_%s_%d' % (world, label.split()[0] + ''.join(c for c in label if c.isdigit()), seed)
                 run_dir = os.path.join(options.output, 'runs', name)
                 world_file = os.path.abspath(os.path.join(worlds_dir, world + '.yaml'))
+                report_path = os.path.join(run_dir, 'report.json')
+                if options.resume or options.report_only:
+                    if os.path.exists(report_path):
+                        with open(report_path) as f:
+                            rows.append((world, label, seed, json.load(f)))
+                        continue
+                    if options.report_only:
+                        continue
                 try:
                     report = run_explore_sim(run_dir, ['world:=' + world_file, 'mode:=full', 'seed:=%d' % seed,
                                                        'max_views:=%d' % options.max_views] + args,

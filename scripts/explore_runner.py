@@ -15,6 +15,8 @@ def free_port():
 def run_explore_sim(output_dir, args, timeout_s):
     """Runs explore_sim.launch with the launch arguments `args` (name:=value strings), leaving its files and
     launch.log in output_dir; returns the report. Raises RuntimeError when the run leaves no report."""
+    # The launch's nodes run in ~/.ros: a relative directory would be theirs, not the caller's.
+    output_dir = os.path.abspath(output_dir)
     os.makedirs(output_dir, exist_ok=True)
     report_path = os.path.join(output_dir, 'report.json')
     if os.path.exists(report_path):
