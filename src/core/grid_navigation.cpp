@@ -1245,4 +1245,30 @@ bool GridNavigator::planPath(const Eigen::Vector2d& start_m, const Eigen::Vector
   return true;
 }
 
+std::optional<double> headingAwayFromObstacle(const PlanningGrid& grid, const Eigen::Vector2d& position_m,
+                                              double search_m)
+{
+  if (!position_m.allFinite() || !(search_m > 0.0) || !std::isfinite(search_m))
+    return std::nullopt;
+  int cx = 0, cy = 0;
+  grid.cellOf(position_m.x(), position_m.y(), &cx, &cy);
+  const int reach = static_cast<int>(std::ceil(search_m / grid.resolution_m));
+  double best = std::numeric_limits<double>::infinity();
+  std::optional<double> away;
+  for (int iy = cy - reach; iy <= cy + reach; ++iy)
+    for (int ix = cx - reach; ix <= cx + reach; ++ix)
+    {
+      if (grid.empty(ix, iy))
+        continue;
+      const double dx = position_m.x() - grid.centreX(ix), dy = position_m.y() - grid.centreY(iy);
+      const double d = std::hypot(dx, dy);
+      if (d < best && d > 1e-9)
+      {
+        best = d;
+        away = std::atan2(dy, dx);
+      }
+    }
+  return best <= search_m ? away : std::nullopt;
+}
+
 }  // namespace trinocular_nbv

@@ -276,8 +276,8 @@ private:
     if (active_)
       finish(Outcome::kAborted, "blocked: the base touched an obstacle ('" + contact_sub_.getTopic() + "')");
     // Back away from what was hit, so that the next goal does not start pressed against it: along the
-    // direction away from the nearest occupied cell (turning first when the base lies across it), else against
-    // the last drive direction (a round base touches only while translating). A second touch ends it.
+    // direction away from the nearest cell not known empty (turning first when the base lies across it), else
+    // against the last drive direction (a round base touches only while translating). A second touch ends it.
     const ros::Time now = ros::Time::now();
     const bool backing_off = !backoff_until_.isZero() || backoff_turn_until_ > now;
     backoff_until_ = ros::Time();
@@ -290,7 +290,9 @@ private:
     backoff_mps_ = last_linear_mps_ > 0.0 ? -backoff_speed_mps_ : backoff_speed_mps_;
     std::string error;
     const std::optional<Pose2D> pose = robotPose(now, &error);
-    const std::optional<double> away = pose ? awayFromObstacles(*pose) : std::nullopt;
+    const std::optional<double> away =
+        pose && grid_ ? headingAwayFromObstacle(*grid_, Eigen::Vector2d(pose->x_m, pose->y_m), kBackoffSearchM)
+                      : std::nullopt;
     if (away)
     {
       const double cos_off = std::cos(*away - pose->yaw_rad);
@@ -302,34 +304,7 @@ private:
     if (backoff_turn_until_.isZero())
       backoff_until_ = now + ros::Duration(backoff_distance_m_ / backoff_speed_mps_);
     NODELET_WARN("backing off %.2f m from the contact%s", backoff_distance_m_,
-                 away ? ", away from the nearest occupied cell" : "");
-  }
-
-  // Heading from the nearest occupied cell within kBackoffSearchM to the robot; none when there is none.
-  std::optional<double> awayFromObstacles(const Pose2D& pose) const
-  {
-    if (!grid_)
-      return std::nullopt;
-    const PlanningGrid& g = *grid_;
-    int cx = 0, cy = 0;
-    g.cellOf(pose.x_m, pose.y_m, &cx, &cy);
-    const int reach = static_cast<int>(std::ceil(kBackoffSearchM / g.resolution_m));
-    double best = std::numeric_limits<double>::infinity();
-    std::optional<double> away;
-    for (int iy = cy - reach; iy <= cy + reach; ++iy)
-      for (int ix = cx - reach; ix <= cx + reach; ++ix)
-      {
-        if (!g.occupied(ix, iy))
-          continue;
-        const double dx = pose.x_m - g.centreX(ix), dy = pose.y_m - g.centreY(iy);
-        const double d = std::hypot(dx, dy);
-        if (d < best && d > 1e-9)
-        {
-          best = d;
-          away = std::atan2(dy, dx);
-        }
-      }
-    return best <= kBackoffSearchM ? away : std::nullopt;
+                 away ? ", away from the nearest occupied or unseen cell" : "");
   }
 
   // ---- goals ----
@@ -777,7 +752,7 @@ private:
   ros::Time backoff_turn_until_;  // deadline of its turn first; zero: none
   double backoff_yaw_ = 0.0;
   double backoff_mps_ = 0.0;
-  static constexpr double kBackoffSearchM = 0.5;      // nearest occupied cell searched within [m]
+  static constexpr double kBackoffSearchM = 0.5;      // nearest obstacle cell searched within [m]
   static constexpr double kBackoffAlignRad = 0.35;    // turn first when the way out lies further off the axis
   static constexpr double kBackoffTurnTimeoutS = 5.0;
   std::uint64_t goal_id_ = 0;

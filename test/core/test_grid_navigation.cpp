@@ -1107,5 +1107,31 @@ TEST(GridNavigator, ANewRobotPoseGivesWhatAFreshNavigatorGives)
   EXPECT_EQ(lengths(copy), want1);
 }
 
+// After a contact the base backs away from the nearest cell not known empty: an unseen obstacle face it touched
+// counts, although an occupied wall lies in the search radius too.
+TEST(HeadingAwayFromObstacle, LeadsAwayFromTheNearestOccupiedOrUnseenCell)
+{
+  PlanningGrid grid = makeGrid(40, 40, kEmpty);
+  const Eigen::Vector2d position(1.01, 1.01);  // in cell (20, 20)
+  fillCells(&grid, 26, 0, 27, 40, kOccupied);  // a wall 0.3 m east
+  const std::optional<double> from_wall = headingAwayFromObstacle(grid, position, 0.5);
+  ASSERT_TRUE(from_wall.has_value());
+  EXPECT_LT(std::cos(*from_wall), -0.99);  // west
+
+  fillCells(&grid, 0, 16, 26, 17, kUnseen);  // an unseen face 0.19 m south
+  const std::optional<double> from_unseen = headingAwayFromObstacle(grid, position, 0.5);
+  ASSERT_TRUE(from_unseen.has_value());
+  EXPECT_GT(std::sin(*from_unseen), 0.99);  // north
+
+  EXPECT_FALSE(headingAwayFromObstacle(grid, position, 0.15).has_value());  // nothing that near
+  EXPECT_FALSE(headingAwayFromObstacle(grid, Eigen::Vector2d(NAN, 1.0), 0.5).has_value());
+  EXPECT_FALSE(headingAwayFromObstacle(grid, position, 0.0).has_value());
+  // Beyond the grid's edge counts as unseen.
+  const std::optional<double> at_edge =
+      headingAwayFromObstacle(makeGrid(40, 40, kEmpty), Eigen::Vector2d(0.06, 1.025), 0.5);
+  ASSERT_TRUE(at_edge.has_value());
+  EXPECT_GT(std::cos(*at_edge), 0.99);  // east, away from the edge at x = 0
+}
+
 }  // namespace
 }  // namespace trinocular_nbv

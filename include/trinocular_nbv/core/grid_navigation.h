@@ -4,6 +4,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -268,5 +269,14 @@ private:
   std::vector<double> robot_cost_m_;       ///< octile path length from the robot over robot_space_.window [m]
   std::shared_ptr<PathMemo> robot_paths_;  ///< of the robot's paths, shared by copies like fields_
 };
+
+/**
+ * @brief The way out after the base touched something: the heading from the centre of the nearest cell that is not
+ * known-empty (occupied or unseen, so an obstacle the map has not seen counts) within search_m of position_m to
+ * position_m [rad, map frame]; none when there is none, or position_m lies on that centre. Cells outside the grid
+ * count as unseen. Nearest occupied cells alone led the base back into an unseen obstacle face it had just touched.
+ */
+std::optional<double> headingAwayFromObstacle(const PlanningGrid& grid, const Eigen::Vector2d& position_m,
+                                              double search_m);
 
 }  // namespace trinocular_nbv
