@@ -640,7 +640,7 @@ std::vector<LineFeature> CandidateGenerator::extractLines(const PlanningGrid& gr
 
   // Strongest bin first, ties to the lower index: a bucket of bins per vote count, each taken in index order. Votes
   // only fall, so a bin whose count fell since it was queued moves to a lower bucket, sorted when it is reached.
-  // (A priority queue of (votes, bin) did the same in 30 % more time, most of it comparing pairs.)
+  // (A priority queue of (votes, bin) took 1.3 to 1.6 times as long on an office map, most of it comparing pairs.)
   const int max_votes = *std::max_element(votes.begin(), votes.end());
   std::vector<std::vector<int>> buckets(static_cast<std::size_t>(std::max(max_votes, min_votes - 1)) + 1);
   for (std::size_t b = 0; b < votes.size(); ++b)
