@@ -274,7 +274,7 @@ private:
  * @brief The way out after the base touched something: the heading from the centre of the nearest cell that is not
  * known-empty (occupied or unseen, so an obstacle the map has not seen counts) within search_m of position_m to
  * position_m [rad, map frame]; none when there is none, or position_m lies on that centre. Cells outside the grid
- * count as unseen. Nearest occupied cells alone led the base back into an unseen obstacle face it had just touched.
+ * count as unseen. Nearest occupied cells alone could send the base back into an unseen face it had just touched.
  */
 std::optional<double> headingAwayFromObstacle(const PlanningGrid& grid, const Eigen::Vector2d& position_m,
                                               double search_m);
